@@ -1,0 +1,3 @@
+from selfid_cli.cli import main
+
+main()

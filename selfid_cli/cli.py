@@ -1,0 +1,194 @@
+"""The `selfid` command line: parse, build from config, call selfid_cli.app, print.
+
+User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Optional
+
+import typer
+from rich.console import Console
+
+from selfid_cli import __version__
+from selfid_cli.errors import UserError
+
+try:  # typer >= 0.17 vendors click
+    from typer._click import exceptions as _click_exc
+except ImportError:  # pragma: no cover - older typer with click installed
+    import click.exceptions as _click_exc  # type: ignore[no-redef]
+
+app = typer.Typer(
+    name="selfid", add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    help="Self-identification and MPC of in-hand manipulation on a Yale OpenHand Model O: explore a "
+         "new grasp with a few actions, learn GP models of how the controls move the object, trace "
+         "paths with MPC. Runs on a simulated hand (MuJoCo, the default) or the real one.")
+plant_app = typer.Typer(no_args_is_help=True, help="Check a plant backend before trusting it.")
+hardware_app = typer.Typer(no_args_is_help=True, help="The real Model O: servos and camera.")
+app.add_typer(plant_app, name="plant")
+app.add_typer(hardware_app, name="hardware")
+
+out = Console(highlight=False, soft_wrap=True)
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+SessionOpt = typer.Option(..., "--session", "-s", help="Session folder (created if new).")
+ObjectOpt = typer.Option(None, "--object", "-o", help="Object: a shipped name (pill_bottle, mustard_bottle, apple, "
+                         "orange_cube, toy_airplane) or a path to an object YAML file. Default: the session's, "
+                         "else orange_cube.")
+ConfigOpt = typer.Option(None, "--config", "-c", help="A YAML file overriding the configuration (see docs/configuration.md).")
+VariantOpt = typer.Option(None, "--variant", help="Algorithm preset: 'default' or 'paper' (the paper as written).")
+BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default) or 'hardware'.")
+SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (plant noise, exploration, MPC).")
+QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+
+
+def _version(value: bool) -> None:
+    if value:
+        out.print(f"selfid {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Show the version and exit.")) -> None:
+    pass
+
+
+def _backend(value: Optional[str]) -> Optional[str]:
+    if value is not None and value not in ("sim", "hardware"):
+        raise UserError(f"--backend must be 'sim' or 'hardware', got {value!r}")
+    return value
+
+
+def _finish(outcome) -> None:
+    from selfid_cli.progress import summary_lines
+    for line in summary_lines(outcome):
+        out.print(line)
+    if outcome.status not in ("finished",):
+        raise typer.Exit(1)
+
+
+def _with_progress(quiet: bool, fn):
+    from selfid_cli.progress import RunProgress
+    with RunProgress(err, enabled=not quiet and err.is_terminal) as prog:
+        return fn(prog)
+
+
+@app.command()
+def explore(session: str = SessionOpt, obj: Optional[str] = ObjectOpt,
+            initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
+            backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
+            variant: Optional[str] = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+    """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
+
+    Creates the session, or extends an existing one's dataset with a new grasp's actions.
+    """
+    from selfid_cli import app as core_app
+    outcome = _with_progress(quiet, lambda p: core_app.explore(session, obj, initial, config, variant,
+                                                                _backend(backend), seed, progress=p))
+    _finish(outcome)
+
+
+@app.command()
+def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, square, pi, spiral or a path to a YAML file."),
+          session: str = SessionOpt, obj: Optional[str] = ObjectOpt,
+          initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions if the session has no model yet."),
+          backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
+          variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
+          any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
+          quiet: bool = QuietOpt) -> None:
+    """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
+
+    Uses the session's model; a new or empty session explores first (--initial actions).
+    """
+    from selfid_cli import app as core_app
+    outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
+                                                              _backend(backend), seed, any_backend, progress=p))
+    _finish(outcome)
+
+
+@app.command()
+def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on the new object."),
+             source: str = typer.Option(..., "--from", help="Session whose dataset and models to start from."),
+             session: str = typer.Option(..., "--session", "-s", help="New session folder for the new object."),
+             obj: str = typer.Option(..., "--object", "-o", help="The new object (name or path)."),
+             config: Optional[str] = ConfigOpt, variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
+             any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
+             quiet: bool = QuietOpt) -> None:
+    """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
+    from selfid_cli import app as core_app
+    outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
+                                                                 seed, any_backend, progress=p))
+    _finish(outcome)
+
+
+@app.command()
+def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
+           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown).")) -> None:
+    """Regenerate the paper's figures and a summary table from MCAP logs alone."""
+    from selfid_cli import report as report_mod
+    written = report_mod.report(runs, out_dir)
+    for path in written:
+        out.print(str(path))
+
+
+@app.command()
+def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped name in configs/experiments or a path)."),
+          jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Parallel jobs (default: the file's n_jobs)."),
+          quiet: bool = QuietOpt) -> None:
+    """Run an experiment grid, each cell an ordinary session; resumable."""
+    from selfid_cli import sweep as sweep_mod
+    result = sweep_mod.run_sweep(experiment, jobs=jobs, console=err, progress=not quiet)
+    for line in sweep_mod.summary_lines(result):
+        out.print(line)
+
+
+@plant_app.command("check")
+def plant_check(obj: Optional[str] = ObjectOpt, backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
+                steps: int = typer.Option(300, "--steps", help="Random-walk increments."),
+                rays: int = typer.Option(24, "--rays", help="Rays of the workspace scan."),
+                verify: bool = typer.Option(True, "--verify/--no-verify", help="Drive to the box corners to confirm it."),
+                seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+    """Random walk and workspace scan: grasp held?, reachable box, sensitivity, step time."""
+    from selfid_cli import plantcheck_cli
+    ok = plantcheck_cli.run(obj or "orange_cube", _backend(backend), config, steps, rays, verify, seed, out,
+                            progress=not quiet and err.is_terminal)
+    if not ok:
+        raise typer.Exit(1)
+
+
+@hardware_app.command("check")
+def hardware_check(config: str = typer.Option("model_o", "--config", "-c", help="Hardware config (name in configs/ or path)."),
+                   jog: bool = typer.Option(False, "--jog", help="Move each control a small step and back; report the POM motion."),
+                   frames: int = typer.Option(30, "--frames", help="Frames to grab for the tracker check.")) -> None:
+    """Ping the servos, grab frames, find the tag, print the POM and the frame rate."""
+    from selfid_cli.plants.hardware import check
+    ok = check.run(config, jog=jog, frames=frames, console=out)
+    if not ok:
+        raise typer.Exit(1)
+
+
+def main(argv: Optional[list[str]] = None) -> None:
+    args = sys.argv[1:] if argv is None else argv
+    command = typer.main.get_command(app)
+    try:
+        code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+    except UserError as exc:
+        err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
+        sys.exit(exc.exit_code)
+    except _click_exc.UsageError as exc:
+        hint = f" (try 'selfid {exc.ctx.info_name if exc.ctx and exc.ctx.parent else ''} --help')".replace("  ", " ")
+        err.print(f"selfid: error: {exc.format_message()}{hint}", markup=False, soft_wrap=True)
+        sys.exit(2)
+    except _click_exc.Abort:
+        err.print("selfid: aborted", markup=False)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        err.print("selfid: interrupted; the session was saved and the log finished", markup=False)
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,58 @@
+"""Exploratory actions (Sec. IV-A, Alg. 2): random controls and the density-chosen control.
+
+Controls are increments of the actuator targets in action units (see docs/units.md); C is the
+control dimension (2 for the Model O). All randomness comes from the ``rng`` passed in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def random_controls(rng: np.random.Generator, n: int, l: float, C: int, *, mirrored: bool = False) -> np.ndarray:
+    """n controls uniform in [-l, l]^C (Alg. 2 lines 2-3), (n, C).
+
+    ``mirrored``: the controls come in pairs (u, -u), so the actuator targets return to where
+    they were after every pair instead of random-walking (an odd n ends with one unpaired u).
+    Each control is still uniform in [-l, l]^C. This is a departure from the paper (see
+    docs/variants.md): i.i.d. actions random-walk the total tendon pull until the grasp slackens.
+    """
+    if n < 0:
+        raise ValueError("n must be >= 0")
+    if not mirrored:
+        return rng.uniform(-l, l, size=(n, C))
+    half = rng.uniform(-l, l, size=((n + 1) // 2, C))
+    out = np.empty((n, C))
+    out[0::2] = half[: len(out[0::2])]
+    out[1::2] = -half[: len(out[1::2])]
+    return out
+
+
+def local_density(dZ: np.ndarray) -> np.ndarray:
+    """rho_D(i) of Eq. 4: 1 / distance from dz_i to its nearest other dz_j, (P,).
+
+    A point with a duplicate has infinite density. Needs P >= 2.
+    """
+    dZ = np.asarray(dZ, dtype=float)
+    if len(dZ) < 2:
+        raise ValueError("local density needs at least 2 data points")
+    dist = np.linalg.norm(dZ[:, None, :] - dZ[None, :, :], axis=-1)
+    np.fill_diagonal(dist, np.inf)
+    with np.errstate(divide="ignore"):
+        return 1.0 / dist.min(axis=1)
+
+
+def density_control(U: np.ndarray, dZ: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """The control of Eq. 5: u_s = (u_p + u_p') / 2, with p the sparsest point of D (lowest
+    rho_D, Eq. 4) and p' its nearest neighbour in dz. Returns (u_s, p, p'), indices 0-based.
+
+    U: (P, C) executed controls; dZ: (P, D) observed motions; P >= 2.
+    """
+    U = np.asarray(U, dtype=float)
+    dZ = np.asarray(dZ, dtype=float)
+    rho = local_density(dZ)
+    p = int(np.argmin(rho))
+    dist = np.linalg.norm(dZ - dZ[p], axis=1)
+    dist[p] = np.inf
+    p2 = int(np.argmin(dist))
+    return (U[p] + U[p2]) / 2.0, p, p2

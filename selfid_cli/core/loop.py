@@ -1,0 +1,281 @@
+"""The control loop (Alg. 1) and self-identification (Alg. 2) over any Plant.
+
+``Runner`` holds the state of one run (dataset, model, counters, errors) and updates it as it
+goes, so whoever drives it can still summarize and save after an interruption. It touches no file,
+device or terminal itself: it calls the Plant interface and hands records to a sink.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Literal
+
+import numpy as np
+
+from selfid_cli.core.exploration import density_control, random_controls
+from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
+from selfid_cli.core.mpc import MPCParams, mpc_step
+from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.records import (ControlRecord, EventRecord, ObservationRecord, PlanRecord,
+                                     ReferenceRecord, Sink, null_sink)
+from selfid_cli.core.trajectory import Trajectory, manipulation_error, segment_waypoints
+from selfid_cli.plants.base import GraspLost, Observation, Plant, PlantFault
+
+
+@dataclasses.dataclass(frozen=True)
+class ExplorationParams:
+    """Exploratory actions (Alg. 2)."""
+
+    l: float = param(1.0, "random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
+    density_fraction: float = param(
+        0.25, "share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
+    mirrored: bool = param(True, "random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopParams:
+    """Alg. 1."""
+
+    alpha: float = param(1.0, "a keypoint is reached when the POM is within alpha of it, mm", gt=0)
+    gamma: float = param(2.0, "manipulation error that triggers a model update, mm", gt=0)
+    b: int = param(3, "adapting actions per model update", ge=0)
+    waypoint_spacing: float = param(0.5, "largest distance between consecutive waypoints of W_i, mm", gt=0)
+    max_steps_per_keypoint: int = param(60, "MPC steps allowed per keypoint before the trace stops (status step_budget)", ge=1)
+    log_all_rollouts: bool = param(False, "log all Q rollouts at each MPC step, not only the chosen one")
+
+
+@dataclasses.dataclass(frozen=True)
+class AlgorithmParams:
+    """Everything the algorithms need; ``variant`` names the preset it came from."""
+
+    variant: str = param("default", "name of the preset these values started from: default or paper")
+    exploration: ExplorationParams = param(default_factory=ExplorationParams, help="exploratory actions")
+    model: ModelParams = param(default_factory=ModelParams, help="GP models")
+    mpc: MPCParams = param(default_factory=MPCParams, help="MPC (Alg. 3)")
+    loop: LoopParams = param(default_factory=LoopParams, help="control loop (Alg. 1)")
+
+
+def split_initial(n: int, fraction: float) -> tuple[int, int]:
+    """(d, a) for n initial exploratory actions: a = round(fraction * n), but d >= 2 (Eq. 4 needs
+    two points) unless n < 2."""
+    if n < 0:
+        raise ParamError("initial", "must be >= 0")
+    a = int(round(fraction * n))
+    d = n - a
+    if d < min(2, n):
+        d = min(2, n)
+        a = n - d
+    return d, a
+
+
+Status = Literal["running", "finished", "step_budget", "grasp_lost", "fault", "interrupted"]
+
+
+@dataclasses.dataclass
+class RunState:
+    """Counters and measurements of one run. Errors are per MPC step (Eq. 7, plane, mm)."""
+
+    t: int = 0
+    z: np.ndarray | None = None
+    z_true: np.ndarray | None = None
+    explore_actions: int = 0
+    adapt_actions: int = 0
+    mpc_steps: int = 0
+    updates: int = 0
+    fits: int = 0
+    keypoints_reached: int = 0
+    keypoints_total: int = 0
+    errors: list = dataclasses.field(default_factory=list)
+    errors_true: list = dataclasses.field(default_factory=list)
+    status: Status = "running"
+    reason: str = ""
+    time_mpc: float = 0.0
+    time_fit: float = 0.0
+    time_plant: float = 0.0
+
+    def summary(self) -> dict:
+        def stats(v):
+            return (float(np.mean(v)), float(np.max(v))) if v else (None, None)
+        mean_e, max_e = stats(self.errors)
+        mean_t, max_t = stats([e for e in self.errors_true if e is not None])
+        return {
+            "status": self.status, "reason": self.reason,
+            "keypoints_reached": self.keypoints_reached, "keypoints_total": self.keypoints_total,
+            "error_mean_mm": mean_e, "error_max_mm": max_e,
+            "error_true_mean_mm": mean_t, "error_true_max_mm": max_t,
+            "explore_actions": self.explore_actions, "adapt_actions": self.adapt_actions,
+            "mpc_steps": self.mpc_steps, "updates": self.updates, "fits": self.fits, "actions": self.t,
+            "time_mpc_s": self.time_mpc, "time_fit_s": self.time_fit, "time_plant_s": self.time_plant,
+        }
+
+
+class Runner:
+    """Alg. 1 and Alg. 2 on one plant, with one run's randomness and state.
+
+    rng: the run's Generator; it is split into independent streams for exploration, MPC and
+    model fitting, so e.g. logging all rollouts or not never changes the controls.
+    dataset/model: start from these (model transfer, or a session's earlier exploration).
+    """
+
+    def __init__(self, plant: Plant, params: AlgorithmParams, rng: np.random.Generator,
+                 sink: Sink = null_sink, dataset: Dataset | None = None,
+                 model: ManipulationModel | None = None):
+        self.plant = plant
+        self.params = params
+        self.rng_explore, self.rng_mpc, self.rng_fit = rng.spawn(3)
+        self.sink = sink
+        self.dataset = dataset.copy() if dataset is not None else Dataset.empty(plant.control_dim)
+        self.model = model
+        self.state = RunState()
+
+    # -- plumbing -------------------------------------------------------------------------
+    def event(self, kind: str, message: str, **data) -> None:
+        self.sink(EventRecord(self.state.t, kind, message, data))
+
+    def start(self) -> Observation:
+        """Observe the POM before the first action (z_0, Alg. 1 line 1)."""
+        t0 = time.perf_counter()
+        obs = self.plant.observe()
+        self.state.time_plant += time.perf_counter() - t0
+        self.state.z, self.state.z_true = obs.z, obs.z_true
+        self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
+        return obs
+
+    def _execute(self, u: np.ndarray, phase: str) -> Observation:
+        t0 = time.perf_counter()
+        obs = self.plant.execute(u)
+        self.state.time_plant += time.perf_counter() - t0
+        applied = obs.applied if obs.applied is not None else np.asarray(u, dtype=float)
+        self.sink(ControlRecord(self.state.t, phase, np.asarray(u, dtype=float), applied, obs.targets, obs.clipped))
+        self.state.t += 1
+        self.state.z, self.state.z_true = obs.z, obs.z_true
+        self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
+        return obs
+
+    def _explore_one(self, u: np.ndarray, phase: str) -> None:
+        z_before = self.state.z
+        obs = self._execute(u, phase)
+        # Alg. 2 lines 5-6: the observed motion of the POM, paired with the control as executed
+        self.dataset.add(obs.applied if obs.applied is not None else u, obs.z - z_before, phase)
+        if phase == "explore":
+            self.state.explore_actions += 1
+        else:
+            self.state.adapt_actions += 1
+
+    def fit(self) -> ManipulationModel:
+        """Fit Gamma and Gamma^-1 on the whole dataset (Alg. 2 line 13)."""
+        t0 = time.perf_counter()
+        self.model = ManipulationModel(self.params.model).fit(self.dataset, self.rng_fit)
+        self.state.time_fit += time.perf_counter() - t0
+        self.state.fits += 1
+        self.event("model_fitted", f"fitted on {len(self.dataset)} points", points=len(self.dataset),
+                   model=self.model.describe())
+        return self.model
+
+    # -- Alg. 2 ---------------------------------------------------------------------------
+    def self_identify(self, d: int, a: int, phase: str = "explore") -> ManipulationModel:
+        """d random and a density-chosen exploratory actions, then fit (Alg. 2)."""
+        if self.state.z is None:
+            self.start()
+        ex = self.params.exploration
+        C = self.plant.control_dim
+        for u in random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored):
+            self._explore_one(u, phase)
+        dims = self.params.model.pom_dims
+        for _ in range(a):
+            if len(self.dataset) < 2:
+                raise ParamError("initial", "density-chosen actions (Eq. 5) need at least 2 points in the dataset")
+            u_s, _, _ = density_control(self.dataset.U, self.dataset.dZ[:, :dims])
+            self._explore_one(u_s, phase)
+        return self.fit()
+
+    def explore(self, n: int) -> ManipulationModel:
+        """The initial self-identification with n actions split into d random + a density-chosen."""
+        d, a = split_initial(n, self.params.exploration.density_fraction)
+        self.event("explore_started", f"{n} initial exploratory actions ({d} random, {a} by Eq. 5)", d=d, a=a)
+        try:
+            model = self.self_identify(d, a, "explore")
+        except GraspLost as exc:
+            self._fail("grasp_lost", str(exc))
+            raise
+        except PlantFault as exc:
+            self._fail("fault", str(exc))
+            raise
+        self.event("explore_finished", f"dataset has {len(self.dataset)} points", points=len(self.dataset))
+        return model
+
+    def _fail(self, status: Status, reason: str) -> None:
+        self.state.status = status
+        self.state.reason = reason
+        self.event("trace_failed", f"{status}: {reason}", status=status)
+
+    # -- Alg. 1 ---------------------------------------------------------------------------
+    def trace(self, trajectory: Trajectory) -> RunState:
+        """Trace the keypoints with MPC, updating the model when eps_t > gamma (Alg. 1 lines 4-12).
+
+        Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault'; plant faults
+        end the trace, they are not raised.
+        """
+        if self.model is None:
+            raise ValueError("trace needs a fitted model: explore first or pass one in")
+        if self.state.z is None:
+            self.start()
+        lp = self.params.loop
+        dims = self.model.dims
+        z0 = np.asarray(self.state.z, dtype=float)
+        X = trajectory.absolute(z0)
+        if dims == 3:  # the reference lies in the plane of the start POM (constant height)
+            X = np.hstack([X, np.full((len(X), 1), z0[2])])
+        self.state.keypoints_total = len(X)
+        self.event("trace_started", f"{trajectory.name}: {len(X)} keypoints", trajectory=trajectory.name,
+                   keypoints=X.tolist(), start=z0.tolist())
+        x_prev = z0[:dims]  # x_0 = z_0 (Alg. 1 line 2)
+        try:
+            for i, x_i in enumerate(X, start=1):
+                W = segment_waypoints(x_prev, x_i, lp.waypoint_spacing)
+                steps = 0
+                while np.linalg.norm(x_i[:2] - self.state.z[:2]) > lp.alpha:  # Alg. 1 line 5
+                    if steps >= lp.max_steps_per_keypoint:
+                        self._fail("step_budget", f"keypoint {i} not reached in {steps} MPC steps")
+                        return self.state
+                    self._mpc_step(i, x_i, W)
+                    steps += 1
+                self.state.keypoints_reached = i
+                self.event("keypoint_reached", f"keypoint {i}/{len(X)} reached", index=i,
+                           keypoint=x_i.tolist(), z=self.state.z.tolist())
+                x_prev = x_i
+        except GraspLost as exc:
+            self._fail("grasp_lost", str(exc))
+            return self.state
+        except PlantFault as exc:
+            self._fail("fault", str(exc))
+            return self.state
+        self.state.status = "finished"
+        s = self.state.summary()
+        self.event("trace_finished", f"all {len(X)} keypoints reached", **{k: s[k] for k in (
+            "error_mean_mm", "error_max_mm", "error_true_mean_mm", "adapt_actions", "mpc_steps")})
+        return self.state
+
+    def _mpc_step(self, i: int, x_i: np.ndarray, W: np.ndarray) -> None:
+        lp = self.params.loop
+        t0 = time.perf_counter()
+        res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=self.plant.headroom())
+        self.state.time_mpc += time.perf_counter() - t0
+        t_plan = self.state.t
+        obs = self._execute(res.control, "mpc")  # Alg. 1 line 7
+        self.state.mpc_steps += 1
+        self.sink(PlanRecord(t_plan, res.rollouts_z[res.best], float(res.costs[res.best]), res.horizon,
+                             res.rollouts_z if lp.log_all_rollouts else None))
+        W2 = W[:, :2]
+        eps = manipulation_error(obs.z[:2], W2)  # Eq. 7 on the new observation, in the plane
+        eps_true = manipulation_error(obs.z_true[:2], W2) if obs.z_true is not None else None
+        self.state.errors.append(eps)
+        self.state.errors_true.append(eps_true)
+        j = int(np.argmin(np.linalg.norm(W2 - obs.z[:2], axis=1)))
+        self.sink(ReferenceRecord(self.state.t, i, x_i, W[j], j, eps, eps_true))
+        if eps > lp.gamma and lp.b > 0:  # Alg. 1 lines 8-9
+            self.state.updates += 1
+            self.event("update_triggered", f"error {eps:.2f} mm > gamma {lp.gamma} mm: {lp.b} adapting actions",
+                       error=eps, b=lp.b)
+            self.self_identify(0, lp.b, "adapt")

@@ -1,0 +1,101 @@
+"""Sampling MPC over the self-identified models (Sec. V, Alg. 3).
+
+For each of Q rollouts, starting at the observed POM z_t, for k = 0..L-1 (Eq. 8)::
+
+    u_k   = Gamma^-1(w^{j*+k+o} - z_k) + xi,     xi ~ N(0, s^2 I_C)
+    z_k+1 = Gamma(u_k) + z_k
+
+and the rollout's cost is sum_{k=0..L} |z_k - w^{j*+k}| (Eq. 9); the first control of the
+cheapest rollout is returned. o is ``aim_offset``: 0 is the paper read literally (the first step
+aims at the nearest waypoint itself); 1 aims one waypoint ahead (default variant).
+s is ``sigma`` if ``noise`` is 'std' (default) or sqrt(sigma) if 'variance' (the paper's
+N(0, sigma I) read as a covariance). Waypoint indices past the end of W_i are held at w^M.
+All Q rollouts are evaluated together: one call of each model per horizon step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal, Protocol
+
+import numpy as np
+
+from selfid_cli.core.params import param
+from selfid_cli.core.trajectory import nearest_waypoint
+
+
+class Model(Protocol):
+    dims: int
+
+    def forward(self, U: np.ndarray) -> np.ndarray: ...
+
+    def inverse(self, dZ: np.ndarray) -> np.ndarray: ...
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCParams:
+    """Alg. 3's hyperparameters."""
+
+    Q: int = param(50, "number of simulated rollouts", ge=1)
+    K: int = param(5, "maximum prediction horizon (steps)", ge=1)
+    sigma: float = param(0.1, "MPC optimization scale, action units", ge=0)
+    noise: Literal["std", "variance"] = param(
+        "std", "how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
+    aim_offset: Literal[0, 1] = param(
+        1, "waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)")
+    clip_to_bounds: bool = param(
+        True, "clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCResult:
+    """One MPC step: the control to execute and what it was chosen from.
+
+    control (C,) action units; j_star (0-based index into W); horizon L; rollouts_z (Q, L+1, D)
+    predicted POM positions, mm; rollouts_u (Q, L, C); costs (Q,); best q index.
+    """
+
+    control: np.ndarray
+    j_star: int
+    horizon: int
+    rollouts_z: np.ndarray
+    rollouts_u: np.ndarray
+    costs: np.ndarray
+    best: int
+
+
+def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCParams,
+             rng: np.random.Generator, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> MPCResult:
+    """Alg. 3: the control for POM z (mm) on the segment ``waypoints`` (W_i, (M, D) mm).
+
+    ``bounds``: (lo, hi) of the allowed control increment, (C,) each, from the actuators'
+    current targets and ranges; used only when ``params.clip_to_bounds``.
+    """
+    D = waypoints.shape[1]
+    M = len(waypoints)
+    z0 = np.asarray(z, dtype=float)[:D]
+    j = nearest_waypoint(z0, waypoints)  # Eq. 6
+    # L = min(K, M - j*) with 1-based j*; at the last waypoint (L = 0) the paper has no rollout
+    # to take a control from, so we plan one step towards w^M.
+    L = max(1, min(params.K, M - 1 - j))
+    std = params.sigma if params.noise == "std" else float(np.sqrt(params.sigma))
+    Q = params.Q
+    idx_aim = np.minimum(j + np.arange(L) + params.aim_offset, M - 1)
+    idx_cost = np.minimum(j + np.arange(L + 1), M - 1)
+    zs = np.empty((Q, L + 1, D))
+    us = None
+    zs[:, 0] = z0
+    for k in range(L):
+        u = model.inverse(waypoints[idx_aim[k]] - zs[:, k])  # Eq. 8, all Q rollouts at once
+        u = u + rng.normal(0.0, std, size=u.shape) if std > 0 else u
+        if params.clip_to_bounds and bounds is not None:
+            u = np.clip(u, bounds[0], bounds[1])
+        if us is None:
+            us = np.empty((Q, L, u.shape[1]))
+        us[:, k] = u
+        zs[:, k + 1] = model.forward(u) + zs[:, k]
+    costs = np.linalg.norm(zs - waypoints[idx_cost][None, :, :], axis=-1).sum(axis=1)  # Eq. 9
+    best = int(np.argmin(costs))
+    assert us is not None
+    return MPCResult(control=us[best, 0].copy(), j_star=j, horizon=L, rollouts_z=zs,
+                     rollouts_u=us, costs=costs, best=best)

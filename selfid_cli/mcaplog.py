@@ -1,0 +1,209 @@
+"""The MCAP log of one command run: every control, observation, reference, plan and event.
+
+Channels (JSON messages, jsonschema schemas)::
+
+  /run              selfid.Run            once at the start: command, variant, seed, object, config
+  /control          selfid.Control        every executed action: t, phase, u, applied, targets, clipped
+  /observation      selfid.Observation    every POM observation: measured and (sim) true, mm
+  /pom              foxglove.PoseInFrame  measured POM, metres, frame 'camera' (for Foxglove)
+  /pom_true         foxglove.PoseInFrame  true POM (simulation only)
+  /reference        selfid.Reference      at each MPC step: keypoint, nearest waypoint, error
+  /trajectory       foxglove.PosesInFrame the keypoints of a trace, once at its start
+  /mpc/best         foxglove.PosesInFrame the chosen rollout at each MPC step
+  /mpc/rollouts     selfid.Rollouts       all Q rollouts (only with loop.log_all_rollouts)
+  /event            selfid.Event          kind, message and data of each event
+  /log              foxglove.Log          the same events as Foxglove log lines
+  /summary          selfid.Summary        the run's metrics, at its end
+
+Crash safety: the writer flushes (finishes the chunk in progress and writes it out) after every
+executed action's observation, so a killed process loses at most the step in flight. A file
+that was never finished has no summary section; ``read_log`` then falls back to a non-seeking
+read of the complete chunks.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from selfid_cli.core.records import (ControlRecord, EventRecord, ObservationRecord, PlanRecord,
+                                     Record, ReferenceRecord)
+
+_VEC = {"type": "array", "items": {"type": "number"}}
+_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
+_POSE = {"type": "object", "properties": {
+    "position": {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}},
+    "orientation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}}}}
+
+SCHEMAS: dict[str, dict] = {
+    "selfid.Run": {"type": "object", "properties": {"command": {"type": "string"}, "variant": {"type": "string"},
+                                                     "seed": {"type": "integer"}, "info": {"type": "object"}}},
+    "selfid.Control": {"type": "object", "properties": {
+        "t": {"type": "integer"}, "phase": {"type": "string", "enum": ["explore", "adapt", "mpc"]},
+        "u": _VEC, "applied": _VEC, "targets": _VEC, "clipped": {"type": "boolean"}}},
+    "selfid.Observation": {"type": "object", "properties": {
+        "t": {"type": "integer"}, "z_mm": _VEC, "z_true_mm": {"type": ["array", "null"], "items": {"type": "number"}}}},
+    "selfid.Reference": {"type": "object", "properties": {
+        "t": {"type": "integer"}, "keypoint_index": {"type": "integer"}, "keypoint_mm": _VEC,
+        "waypoint_mm": _VEC, "j_star": {"type": "integer"}, "error_mm": {"type": "number"},
+        "error_true_mm": {"type": ["number", "null"]}}},
+    "selfid.Rollouts": {"type": "object", "properties": {
+        "t": {"type": "integer"}, "rollouts_mm": {"type": "array", "items": {"type": "array", "items": _VEC}}}},
+    "selfid.Event": {"type": "object", "properties": {
+        "t": {"type": "integer"}, "kind": {"type": "string"}, "message": {"type": "string"}, "data": {"type": "object"}}},
+    "selfid.Summary": {"type": "object"},
+    "foxglove.PoseInFrame": {"type": "object", "properties": {
+        "timestamp": _TIME, "frame_id": {"type": "string"}, "pose": _POSE}},
+    "foxglove.PosesInFrame": {"type": "object", "properties": {
+        "timestamp": _TIME, "frame_id": {"type": "string"}, "poses": {"type": "array", "items": _POSE}}},
+    "foxglove.Log": {"type": "object", "properties": {
+        "timestamp": _TIME, "level": {"type": "integer"}, "message": {"type": "string"},
+        "name": {"type": "string"}, "file": {"type": "string"}, "line": {"type": "integer"}}},
+}
+
+CHANNELS = {
+    "/run": "selfid.Run", "/control": "selfid.Control", "/observation": "selfid.Observation",
+    "/pom": "foxglove.PoseInFrame", "/pom_true": "foxglove.PoseInFrame", "/reference": "selfid.Reference",
+    "/trajectory": "foxglove.PosesInFrame", "/mpc/best": "foxglove.PosesInFrame",
+    "/mpc/rollouts": "selfid.Rollouts", "/event": "selfid.Event", "/log": "foxglove.Log",
+    "/summary": "selfid.Summary",
+}
+
+_LOG_LEVEL = {"trace_failed": 4, "interrupted": 3, "update_triggered": 3}  # foxglove: 2 info, 3 warning, 4 error
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+def _stamp(ns: int) -> dict:
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def _pose_m(p_mm) -> dict:
+    p = [float(x) / 1000.0 for x in p_mm] + [0.0] * (3 - len(p_mm))
+    return {"position": {"x": p[0], "y": p[1], "z": p[2]}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
+
+
+class McapLog:
+    """A sink that writes records to an MCAP file, flushing after every action's observation."""
+
+    def __init__(self, path: str | Path, frame_id: str = "camera"):
+        self.path = Path(path)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library="selfid")
+        self._frame = frame_id
+        self._channels: dict[str, int] = {}
+        for topic, schema_name in CHANNELS.items():
+            sid = self._writer.register_schema(schema_name, "jsonschema",
+                                               json.dumps(SCHEMAS[schema_name]).encode())
+            self._channels[topic] = self._writer.register_channel(topic, "json", sid)
+        self.counts = {"control": 0, "observation": 0}
+        self._closed = False
+
+    def write(self, topic: str, message: dict, log_time_ns: int | None = None) -> None:
+        ns = time.time_ns() if log_time_ns is None else log_time_ns
+        self._writer.add_message(self._channels[topic], log_time=ns, data=json.dumps(_jsonable(message)).encode(),
+                                 publish_time=ns)
+
+    def flush(self) -> None:
+        self._writer.flush()
+
+    def run_info(self, command: str, variant: str, seed: int, info: dict) -> None:
+        self.write("/run", {"command": command, "variant": variant, "seed": int(seed), "info": info})
+        self.flush()
+
+    def __call__(self, rec: Record) -> None:
+        ns = time.time_ns()
+        if isinstance(rec, ControlRecord):
+            self.counts["control"] += 1
+            self.write("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
+                                    "targets": rec.targets, "clipped": rec.clipped}, ns)
+        elif isinstance(rec, ObservationRecord):
+            self.counts["observation"] += 1
+            self.write("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}, ns)
+            self.write("/pom", {"timestamp": _stamp(ns), "frame_id": self._frame, "pose": _pose_m(rec.z)}, ns)
+            if rec.z_true is not None:
+                self.write("/pom_true", {"timestamp": _stamp(ns), "frame_id": self._frame,
+                                         "pose": _pose_m(rec.z_true)}, ns)
+            self.flush()  # the flush policy: everything up to this observation is on disk
+        elif isinstance(rec, ReferenceRecord):
+            self.write("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
+                                      "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
+                                      "error_true_mm": rec.error_true}, ns)
+        elif isinstance(rec, PlanRecord):
+            self.write("/mpc/best", {"timestamp": _stamp(ns), "frame_id": self._frame,
+                                     "poses": [_pose_m(p) for p in rec.best]}, ns)
+            if rec.rollouts is not None:
+                self.write("/mpc/rollouts", {"t": rec.t, "rollouts_mm": rec.rollouts}, ns)
+        elif isinstance(rec, EventRecord):
+            self.write("/event", {"t": rec.t, "kind": rec.kind, "message": rec.message, "data": rec.data}, ns)
+            self.write("/log", {"timestamp": _stamp(ns), "level": _LOG_LEVEL.get(rec.kind, 2),
+                                "message": f"[{rec.kind}] {rec.message}", "name": "selfid", "file": "", "line": 0}, ns)
+            if rec.kind == "trace_started":
+                kps = rec.data.get("keypoints", [])
+                self.write("/trajectory", {"timestamp": _stamp(ns), "frame_id": self._frame,
+                                           "poses": [_pose_m(p) for p in kps]}, ns)
+            self.flush()
+
+    def summary(self, metrics: dict) -> None:
+        self.write("/summary", metrics)
+        self.flush()
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            try:
+                self._writer.finish()
+            finally:
+                self._file.close()
+
+
+def iter_log(path: str | Path) -> Iterator[tuple[str, int, dict]]:
+    """(topic, log_time_ns, message) for every message in the file, in file order.
+
+    A non-seeking read of the records one after another: it works the same on finished files
+    and on files of killed processes, where it stops at the truncated tail (the step in flight).
+    """
+    channels: dict[int, str] = {}
+    with open(path, "rb") as f:
+        records = StreamReader(f, skip_magic=False, emit_chunks=False).records
+        while True:
+            try:
+                rec = next(records)
+            except StopIteration:
+                return
+            except Exception:  # EndOfFile or a torn record at the end of an unfinished file
+                return
+            if isinstance(rec, Channel):
+                channels[rec.id] = rec.topic
+            elif isinstance(rec, Message):
+                try:
+                    msg = json.loads(rec.data)
+                except ValueError:
+                    return
+                yield channels.get(rec.channel_id, "?"), rec.log_time, msg
+
+
+def read_log(path: str | Path) -> dict[str, list[dict]]:
+    """All messages of a log grouped by topic (without the leading '/'), in file order."""
+    out: dict[str, list[dict]] = {}
+    for topic, _ns, msg in iter_log(path):
+        out.setdefault(topic.lstrip("/"), []).append(msg)
+    return out

@@ -1,0 +1,135 @@
+"""Objects of the simulated plant: planar cross-sections, read from configs/objects/*.yaml.
+
+Each object is the cross-section of a real object in the plane the fingers move in (x across
+the fingers, y away from the palm), extruded to a prism for MuJoCo. Shapes:
+
+  circle             diameter_mm
+  ellipse            width_mm (x), depth_mm (y)
+  rounded_rectangle  width_mm, depth_mm, corner_radius_mm (0 = sharp corners)
+  polygon            vertices_mm: convex, counter-clockwise [[x, y], ...] around the reference point
+  compound           parts: a list of the shapes above, each with offset_mm and angle_deg
+
+The POM is the AprilTag's centre on the object's top: ``tag.offset_mm`` from the reference
+point (object frame) at ``tag.height_mm`` above the fingers' plane.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from selfid_cli.core.params import ParamError, param
+from selfid_cli.resources import resolve
+from selfid_cli.typedyaml import build, load_yaml
+
+ShapeType = Literal["circle", "ellipse", "rounded_rectangle", "polygon"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ShapeConfig:
+    """One convex planar shape; the fields used depend on ``type``."""
+
+    type: ShapeType = param(help="circle, ellipse, rounded_rectangle or polygon")
+    diameter_mm: float | None = param(None, "circle: diameter, mm", gt=0)
+    width_mm: float | None = param(None, "ellipse, rounded_rectangle: extent across the fingers (x), mm", gt=0)
+    depth_mm: float | None = param(None, "ellipse, rounded_rectangle: extent away from the palm (y), mm", gt=0)
+    corner_radius_mm: float = param(0.0, "rounded_rectangle: corner radius, mm", ge=0)
+    vertices_mm: tuple[tuple[float, float], ...] | None = param(None, "polygon: convex, counter-clockwise vertices, mm")
+    offset_mm: tuple[float, float] = param((0.0, 0.0), "position of this shape's centre in the object frame, mm")
+    angle_deg: float = param(0.0, "rotation of this shape in the object frame, degrees")
+
+    def __post_init__(self) -> None:
+        need = {"circle": ("diameter_mm",), "ellipse": ("width_mm", "depth_mm"),
+                "rounded_rectangle": ("width_mm", "depth_mm"), "polygon": ("vertices_mm",)}[self.type]
+        for name in need:
+            if getattr(self, name) is None:
+                raise ParamError(name, f"required for a {self.type}")
+        if self.type == "rounded_rectangle" and 2 * self.corner_radius_mm > min(self.width_mm, self.depth_mm):
+            raise ParamError("corner_radius_mm", "must be at most half the smaller side")
+        if self.type == "polygon":
+            v = np.asarray(self.vertices_mm, dtype=float)
+            if len(v) < 3:
+                raise ParamError("vertices_mm", "a polygon needs at least 3 vertices")
+            e = np.roll(v, -1, axis=0) - v
+            cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+            if np.any(cross <= 1e-9):
+                raise ParamError("vertices_mm", "must be convex and counter-clockwise (no three in a line)")
+
+    def outline(self, n: int = 64) -> np.ndarray:
+        """The shape's boundary as a counter-clockwise polygon in the object frame, (n, 2) mm."""
+        if self.type == "circle":
+            th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+            pts = 0.5 * self.diameter_mm * np.c_[np.cos(th), np.sin(th)]
+        elif self.type == "ellipse":
+            th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+            pts = np.c_[0.5 * self.width_mm * np.cos(th), 0.5 * self.depth_mm * np.sin(th)]
+        elif self.type == "rounded_rectangle":
+            r = self.corner_radius_mm
+            hx, hy = 0.5 * self.width_mm - r, 0.5 * self.depth_mm - r
+            if r <= 0:
+                pts = np.array([[hx, -hy], [hx, hy], [-hx, hy], [-hx, -hy]])
+            else:
+                k = max(2, n // 4)
+                pts_l = []
+                for cx, cy, a0 in ((hx, -hy, -90), (hx, hy, 0), (-hx, hy, 90), (-hx, -hy, 180)):
+                    a = np.radians(np.linspace(a0, a0 + 90, k))
+                    pts_l.append(np.c_[cx + r * np.cos(a), cy + r * np.sin(a)])
+                pts = np.vstack(pts_l)
+        else:
+            pts = np.asarray(self.vertices_mm, dtype=float)
+        c, s = math.cos(math.radians(self.angle_deg)), math.sin(math.radians(self.angle_deg))
+        return pts @ np.array([[c, s], [-s, c]]) + np.asarray(self.offset_mm)
+
+
+@dataclasses.dataclass(frozen=True)
+class TagConfig:
+    offset_mm: tuple[float, float] = param((0.0, 0.0), "POM (tag centre) in the object frame, mm")
+    height_mm: float = param(60.0, "tag height above the fingers' plane: the POM's z, mm", ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class ObjectConfig:
+    """An object for the simulated hand."""
+
+    name: str = param(help="short name")
+    description: str = param("", "what real object this is and how the shape approximates it")
+    shape: ShapeConfig | None = param(None, "a single convex shape (or use parts)")
+    parts: tuple[ShapeConfig, ...] = param((), "a compound object: several convex shapes")
+    mass_kg: float = param(0.05, "mass, kg", gt=0)
+    friction: float = param(1.0, "sliding friction coefficient against the finger pads", gt=0)
+    tag: TagConfig = param(default_factory=TagConfig, help="the AprilTag whose centre is the POM")
+    place_y_mm: float | None = param(None, "where the object's reference point is held, mm from the palm (default: hand.grasp_y_mm)", gt=0)
+
+    def __post_init__(self) -> None:
+        if (self.shape is None) == (len(self.parts) == 0):
+            raise ParamError("shape", "give exactly one of 'shape' or 'parts'")
+
+    @property
+    def shapes(self) -> tuple[ShapeConfig, ...]:
+        return (self.shape,) if self.shape is not None else self.parts
+
+    def outlines(self) -> list[np.ndarray]:
+        return [s.outline() for s in self.shapes]
+
+    def width_mm(self) -> float:
+        """Extent across the fingers (x), mm."""
+        pts = np.vstack(self.outlines())
+        return float(pts[:, 0].max() - pts[:, 0].min())
+
+    def depth_mm(self) -> float:
+        pts = np.vstack(self.outlines())
+        return float(pts[:, 1].max() - pts[:, 1].min())
+
+
+def load_object(name_or_path: str | Path) -> ObjectConfig:
+    """A shipped object by name ('pill_bottle') or a user's object file by path."""
+    path = resolve("objects", str(name_or_path))
+    doc = load_yaml(path)
+    data = doc.data if isinstance(doc.data, dict) else doc.data
+    if isinstance(data, dict) and "name" not in data:
+        data = {**data, "name": Path(path).stem}
+    return build(ObjectConfig, doc, data)

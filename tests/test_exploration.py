@@ -1,0 +1,33 @@
+import numpy as np
+import pytest
+
+from selfid_cli.core.exploration import density_control, local_density, random_controls
+
+
+def test_random_controls_are_uniform_in_the_box(rng):
+    U = random_controls(rng, 2000, 0.7, 2)
+    assert U.shape == (2000, 2)
+    assert U.min() >= -0.7 and U.max() <= 0.7
+    assert abs(U.mean()) < 0.03 and U.std() == pytest.approx(0.7 / np.sqrt(3), rel=0.05)
+
+
+def test_mirrored_controls_come_in_opposite_pairs(rng):
+    U = random_controls(rng, 7, 1.0, 2, mirrored=True)
+    assert np.allclose(U[0::2][:3], -U[1::2])
+    assert np.allclose(U[:6].sum(axis=0), 0.0)
+    assert np.abs(U).max() <= 1.0
+
+
+def test_eq4_picks_the_sparsest_point():
+    dZ = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.12], [3.0, 3.0], [0.2, 0.1]])
+    rho = local_density(dZ)
+    assert int(np.argmin(rho)) == 3
+    assert rho[3] == pytest.approx(1.0 / np.linalg.norm([2.8, 2.9]))
+
+
+def test_eq5_is_the_midpoint_of_the_sparsest_and_its_neighbour():
+    U = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.5, 0.5], [0.2, 0.2]])
+    dZ = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.12], [3.0, 3.0], [0.2, 0.1]])
+    u_s, p, p2 = density_control(U, dZ)
+    assert (p, p2) == (3, 4)
+    assert u_s == pytest.approx([0.35, 0.35])

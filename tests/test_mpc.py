@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+
+from selfid_cli.core.mpc import MPCParams, mpc_step
+from selfid_cli.core.trajectory import segment_waypoints
+
+
+class LinearModel:
+    dims = 2
+
+    def __init__(self, A):
+        self.A = np.asarray(A, float)
+        self.Ainv = np.linalg.inv(self.A)
+
+    def forward(self, U):
+        return U @ self.A.T
+
+    def inverse(self, dZ):
+        return dZ @ self.Ainv.T
+
+
+A = np.array([[0.3, -0.2], [0.25, 0.35]])
+
+
+def _drive(params, steps):
+    model = LinearModel(A)
+    z = np.array([0.0, 0.0])
+    target = np.array([4.0, -3.0])
+    W = segment_waypoints(z, target, 0.5)
+    rng = np.random.default_rng(0)
+    for i in range(steps):
+        res = mpc_step(model, z, W, params, rng)
+        z = z + A @ res.control
+        if np.linalg.norm(z - target) < 0.05:
+            return i + 1, 0.0
+    return steps, float(np.linalg.norm(z - target))
+
+
+def test_mpc_drives_a_known_linear_plant_to_its_target():
+    steps, miss = _drive(MPCParams(), 30)
+    assert miss == 0.0 and steps <= 15  # 5 mm in 0.5 mm waypoints: about one step per waypoint
+
+
+def test_literal_alg3_aims_at_where_the_pom_already_is():
+    # Read literally (aim_offset 0) the first control aims at w^{j*}, the POM itself: with small
+    # noise it does not move; only large rollout noise makes progress, by random search.
+    assert _drive(MPCParams(aim_offset=0, sigma=0.1, noise="std"), 100)[1] > 4.0
+    steps, miss = _drive(MPCParams(aim_offset=0, sigma=0.1, noise="variance"), 300)
+    assert miss == 0.0 and steps > 30
+
+
+def test_rollouts_have_the_documented_shapes_and_cost():
+    model = LinearModel(A)
+    W = segment_waypoints(np.zeros(2), np.array([5.0, 0.0]), 0.5)
+    res = mpc_step(model, np.zeros(2), W, MPCParams(Q=7, K=4), np.random.default_rng(1))
+    assert res.rollouts_z.shape == (7, 5, 2) and res.rollouts_u.shape == (7, 4, 2)
+    assert res.horizon == 4 and res.j_star == 0
+    cost = np.linalg.norm(res.rollouts_z - W[:5][None], axis=-1).sum(axis=1)
+    assert np.allclose(cost, res.costs)
+    assert res.best == int(np.argmin(res.costs))
+    assert np.array_equal(res.control, res.rollouts_u[res.best, 0])
+
+
+def test_horizon_shrinks_at_the_end_of_the_segment():
+    model = LinearModel(A)
+    W = segment_waypoints(np.zeros(2), np.array([2.0, 0.0]), 0.5)  # M = 5
+    res = mpc_step(model, np.array([1.5, 0.0]), W, MPCParams(K=5), np.random.default_rng(1))
+    assert res.j_star == 3 and res.horizon == 1  # L = min(K, M - j*) with 1-based j* = 4
+    res = mpc_step(model, np.array([2.2, 0.0]), W, MPCParams(K=5), np.random.default_rng(1))
+    assert res.horizon == 1  # at w^M: one step toward it rather than no control at all
+
+
+def test_same_seed_same_control_and_noise_scale():
+    model = LinearModel(A)
+    W = segment_waypoints(np.zeros(2), np.array([3.0, 1.0]), 0.5)
+    a = mpc_step(model, np.zeros(2), W, MPCParams(), np.random.default_rng(5))
+    b = mpc_step(model, np.zeros(2), W, MPCParams(), np.random.default_rng(5))
+    c = mpc_step(model, np.zeros(2), W, MPCParams(), np.random.default_rng(6))
+    assert np.array_equal(a.control, b.control) and not np.array_equal(a.control, c.control)
+    # xi ~ N(0, sigma^2) for noise='std', N(0, sigma) for 'variance'
+    for noise, expected in (("std", 0.2), ("variance", np.sqrt(0.2))):
+        p = MPCParams(Q=4000, K=1, sigma=0.2, noise=noise, aim_offset=0)
+        r = mpc_step(model, np.zeros(2), W, p, np.random.default_rng(0))
+        base = model.inverse((W[0] - np.zeros(2))[None])[0]
+        assert np.std(r.rollouts_u[:, 0] - base) == pytest.approx(expected, rel=0.05)
+
+
+def test_bounds_clip_rollout_controls():
+    model = LinearModel(A)
+    W = segment_waypoints(np.zeros(2), np.array([30.0, 0.0]), 5.0)
+    lo, hi = np.array([-0.5, -0.5]), np.array([0.5, 0.5])
+    res = mpc_step(model, np.zeros(2), W, MPCParams(), np.random.default_rng(0), bounds=(lo, hi))
+    assert np.all(res.rollouts_u >= lo - 1e-12) and np.all(res.rollouts_u <= hi + 1e-12)
+    free = mpc_step(model, np.zeros(2), W, MPCParams(clip_to_bounds=False), np.random.default_rng(0), bounds=(lo, hi))
+    assert np.abs(free.rollouts_u).max() > 0.5

@@ -1,0 +1,69 @@
+import dataclasses
+from typing import Literal
+
+import pytest
+
+from selfid_cli.core.params import ParamError, param
+from selfid_cli.errors import ConfigError
+from selfid_cli.typedyaml import build, load_yaml, parse_yaml
+
+
+@dataclasses.dataclass(frozen=True)
+class Inner:
+    k: float = param(1.0, "a gain", gt=0)
+    mode: Literal["a", "b"] = param("a", "a mode")
+
+
+@dataclasses.dataclass(frozen=True)
+class Outer:
+    name: str = param(help="required name")
+    n: int = param(3, "a count", ge=1)
+    pair: tuple[float, float] = param((0.0, 1.0), "two numbers")
+    inner: Inner = param(default_factory=Inner, help="nested")
+
+    def __post_init__(self):
+        if self.pair[0] > self.pair[1]:
+            raise ParamError("pair", "first must not exceed second")
+
+
+def _build(text):
+    return build(Outer, parse_yaml(text, "f.yaml"))
+
+
+def test_builds_with_defaults_and_nested_values():
+    o = _build("name: x\ninner:\n  k: 2\n")
+    assert o == Outer(name="x", inner=Inner(k=2.0))
+    assert isinstance(o.inner.k, float)
+
+
+@pytest.mark.parametrize("text, line, needle", [
+    ("name: x\nbogus: 1\n", 2, "bogus: unknown field"),
+    ("name: x\nn: 0\n", 2, "n: must be >= 1"),
+    ("name: x\nn: 2.5\n", 2, "n: expected an integer"),
+    ("name: x\ninner:\n  mode: c\n", 3, "inner.mode: 'c' is not one of 'a', 'b'"),
+    ("name: x\ninner:\n  k: -1\n", 3, "inner.k: must be > 0"),
+    ("n: 2\n", 1, "name: missing required field"),
+    ("name: x\npair: [2, 1]\n", 2, "pair: first must not exceed second"),
+    ("name: x\npair: [1]\n", 2, "pair: expected a list of 2 items"),
+    ("name: [x\n", None, "not valid YAML"),
+])
+def test_errors_name_file_line_and_field(text, line, needle):
+    with pytest.raises(ConfigError) as exc:
+        _build(text)
+    msg = str(exc.value)
+    assert msg.startswith("f.yaml:" if line is not None else "f.yaml")
+    if line is not None:
+        assert msg.startswith(f"f.yaml:{line}:"), msg
+    assert needle in msg
+    assert "\n" not in msg
+
+
+def test_base_values_merge_key_by_key():
+    base = Outer(name="b", n=5, inner=Inner(k=3.0, mode="b"))
+    o = build(Outer, parse_yaml("inner:\n  k: 4\n", "f.yaml"), base=base)
+    assert o == Outer(name="b", n=5, inner=Inner(k=4.0, mode="b"))
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="file not found"):
+        load_yaml(tmp_path / "nope.yaml")
