@@ -1,0 +1,151 @@
+"""`selfid plant check`: run the checks of selfid_cli.plantcheck and print what they found."""
+
+from __future__ import annotations
+
+import numpy as np
+from rich.console import Console
+
+from selfid_cli import plantcheck as pc
+from selfid_cli.config import load_run_config
+from selfid_cli.plants.factory import make_plant
+from selfid_cli.resources import shipped_names
+from selfid_cli.trajectory_file import load_trajectory
+
+
+def required_box(margin_mm: float = 1.0) -> tuple[float, float]:
+    """Width and height (mm) of the box that holds every shipped trajectory with ``margin_mm``
+    to spare on every side, centred on the start POM."""
+    half = np.zeros(2)
+    for name in shipped_names("trajectories"):
+        lo, hi = load_trajectory(name).extent()
+        half = np.maximum(half, np.maximum(-lo, hi))
+    return tuple((2 * (half + margin_mm)).tolist())
+
+
+def check(plant, steps: int, rays: int, verify: bool, l: float, seed: int, progress=pc._noop) -> dict:
+    """All checks on one plant; a dict of results (also what benchmarks print)."""
+    res: dict = {}
+    st = plant.status()
+    res["start_targets"] = st.targets.tolist()
+    res["start_loads"] = st.loads.tolist()
+    res["load_units"] = st.load_units
+    snap = plant.snapshot() if hasattr(plant, "snapshot") else None
+    walk = pc.random_walk(plant, steps, l, np.random.default_rng(seed), progress)
+    res["walk"] = walk
+    if snap is not None:
+        plant.restore(snap)
+    need = required_box()
+    res["need_box_mm"] = need
+    start, ray_list = pc.scan_rays(plant, n_rays=rays, step=1.0, max_steps=100, progress=progress)
+    res["start_pom"] = start.tolist()
+    res["rays"] = ray_list
+    poly = np.array([r.end for r in ray_list])
+    res["reach_lo"] = (poly.min(axis=0) - start).tolist()
+    res["reach_hi"] = (poly.max(axis=0) - start).tolist()
+    w, h = pc.largest_box(poly, start, need)
+    res["box_mm"] = (w, h)
+    J0 = pc.estimate_jacobian(plant)
+    res["J_centre"] = J0
+    if snap is not None:
+        plant.restore(snap)
+    edges = []
+    if verify and w > 0 and snap is not None:
+        # the ray ends only outline the region: confirm the box by driving the POM to its corners
+        # and edge midpoints in closed loop, shrinking it by 5 % until every point is reached
+        res["box_scan_mm"] = (w, h)
+        for _ in range(20):
+            edges = _verify_box(plant, snap, start, w, h, J0, res, progress)
+            if all(e["reached"] for e in edges):
+                break
+            w, h = 0.95 * w, 0.95 * h
+        res["box_mm"] = (w, h)
+        plant.restore(snap)
+    res["edges"] = edges
+    return res
+
+
+def _verify_box(plant, snap, start, w, h, J0, res, progress) -> list[dict]:
+    edges = []
+    hx, hy = w / 2, h / 2
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1)):
+        plant.restore(snap)
+        target = start + np.array([dx * hx, dy * hy])
+        try:
+            ok, _z = pc.drive_to(plant, target, tol=0.1)
+            J = pc.estimate_jacobian(plant) if ok else None
+        except pc.PlantFault as exc:
+            ok, J = False, None
+            res.setdefault("drive_faults", []).append(str(exc))
+        edges.append({"where": (dx, dy), "target": target.tolist(), "reached": ok,
+                      "J": None if J is None else J.tolist(),
+                      "J_change": None if J is None else pc.jacobian_change(J0, J)})
+        progress("verify box", len(edges), 8)
+        if not ok:
+            break
+    return edges
+
+
+def print_report(res: dict, out: Console, name: str) -> bool:
+    walk = res["walk"]
+    need = res["need_box_mm"]
+    w, h = res["box_mm"]
+    ok = True
+    out.print(f"[bold]{name}[/bold]")
+    out.print(f"  start grasp      targets {np.round(res['start_targets'], 2).tolist()} units, "
+              f"loads {np.round(res['start_loads'], 1).tolist()} {res['load_units']}, POM {np.round(res['start_pom'], 2).tolist()} mm")
+    if walk.held:
+        out.print(f"  random walk      grasp held through {walk.steps} increments; POM moved over "
+                  f"{walk.pom_range_mm[0]:.1f} x {walk.pom_range_mm[1]:.1f} mm")
+    else:
+        ok = False
+        out.print(f"  random walk      [red]grasp lost at increment {walk.lost_at}[/red]: {walk.reason}")
+    times = np.array(walk.step_times_s) * 1e3
+    if len(times):
+        out.print(f"  step time        median {np.median(times):.2f} ms, p90 {np.percentile(times, 90):.2f} ms, "
+                  f"max {times.max():.2f} ms")
+    lo, hi = res["reach_lo"], res["reach_hi"]
+    out.print(f"  reachable POM    x {lo[0]:+.1f} .. {hi[0]:+.1f} mm, y {lo[1]:+.1f} .. {hi[1]:+.1f} mm around the start "
+              f"(ray ends: {''.join(r.reason[0] for r in res['rays'])}; l=lost f=force limit r=range m=max)")
+    fits = w >= need[0] and h >= need[1]
+    ok &= fits
+    colour = "green" if fits else "red"
+    out.print(f"  largest box      [{colour}]{w:.1f} x {h:.1f} mm[/{colour}] around the start "
+              f"(the trajectories need {need[0]:.1f} x {need[1]:.1f} mm with 1 mm to spare)")
+    J0 = np.asarray(res["J_centre"])
+    out.print(f"  sensitivity      centre dz/du = [[{J0[0, 0]:+.3f}, {J0[0, 1]:+.3f}], [{J0[1, 0]:+.3f}, {J0[1, 1]:+.3f}]] mm/unit")
+    if res["edges"]:
+        reached = sum(e["reached"] for e in res["edges"])
+        changes = [e["J_change"] for e in res["edges"] if e["J_change"] is not None]
+        ok &= reached == len(res["edges"])
+        scan = res.get("box_scan_mm", (w, h))
+        out.print(f"  box verified     {reached}/{len(res['edges'])} corners and edge midpoints reached in closed loop"
+                  + (f" (after shrinking the scanned {scan[0]:.1f} x {scan[1]:.1f} mm box)" if scan != (w, h) else ""))
+        if changes:
+            out.print(f"  nonlinearity     Jacobian changes {min(changes) * 100:.0f}..{max(changes) * 100:.0f} % "
+                      f"(mean {np.mean(changes) * 100:.0f} %) between the centre and the box edges")
+    return ok
+
+
+def run(obj: str, backend: str | None, config: str | None, steps: int, rays: int, verify: bool, seed: int,
+        out: Console, progress: bool = False) -> bool:
+    cfg = load_run_config(config, None, backend)
+    if cfg.backend == "sim":
+        from selfid_cli.plants.sim.objects import load_object
+        load_object(obj)  # a bad object file fails here, before anything runs
+    l = cfg.algorithm.exploration.l
+    plant = make_plant(cfg, obj, np.random.SeedSequence(seed))
+    with plant:
+        if progress:
+            from rich.progress import Progress
+            with Progress(console=Console(stderr=True), transient=True) as bar:
+                tasks: dict = {}
+
+                def prog(stage, i, n):
+                    if stage not in tasks:
+                        tasks[stage] = bar.add_task(stage, total=n)
+                    bar.update(tasks[stage], completed=i)
+                res = check(plant, steps, rays, verify, l, seed, prog)
+        else:
+            res = check(plant, steps, rays, verify, l, seed)
+    out.print(f"backend {cfg.backend}, random walk with l = {l} action units ({steps} increments)")
+    return print_report(res, out, obj)
