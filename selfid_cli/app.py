@@ -51,9 +51,11 @@ def _config_from_session(session: Session) -> configmod.RunConfig:
     return build(configmod.RunConfig, doc, snap)
 
 
-def resolve_config(config_path: str | None, variant: str | None, backend: str | None,
+def resolve_config(config_path: "str | configmod.RunConfig | None", variant: str | None, backend: str | None,
                    session: Session | None = None) -> configmod.RunConfig:
-    """The session's own configuration, unless the user gives a file or a variant."""
+    """The session's own configuration, unless the user gives a file (or a RunConfig) or a variant."""
+    if isinstance(config_path, configmod.RunConfig):
+        return dataclasses.replace(config_path, backend=backend) if backend else config_path
     if session is not None and config_path is None and variant is None:
         cfg = _config_from_session(session)
         return dataclasses.replace(cfg, backend=backend) if backend else cfg
@@ -88,7 +90,7 @@ class _Sink:
 def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str, seed: int,
          info: dict, body: Callable[[Runner], None], progress: Progress,
          dataset=None, model=None) -> Outcome:
-    run = session.begin_run(command, {**info, "object": obj_name, "seed": seed, "variant": cfg.variant,
+    run = session.begin_run(command, {**info, "object": obj_name, "seed": seed, "variant": cfg.algorithm.variant,
                                       "backend": cfg.backend})
     log_path = session.log_path(run)
     log = McapLog(log_path)
@@ -97,7 +99,7 @@ def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str
     status = "failed"
     t_start = time.perf_counter()
     try:
-        log.run_info(command, cfg.variant, seed, {**info, "object": obj_name, "backend": cfg.backend,
+        log.run_info(command, cfg.algorithm.variant, seed, {**info, "object": obj_name, "backend": cfg.backend,
                                                    "session": str(session.path), "run": run["name"],
                                                    "config": configmod.snapshot(cfg)})
         sink = _Sink(log, progress)
@@ -123,7 +125,6 @@ def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str
                 runner.state.reason = "interrupted by the user (Ctrl-C)"
                 runner.event("interrupted", "stopped by the user (Ctrl-C)")
                 status = "interrupted"
-                raise
     finally:
         metrics = runner.state.summary() if runner is not None else {"status": status}
         metrics["status"] = status
@@ -177,8 +178,13 @@ def _trace_body(traj: Trajectory, initial: int) -> Callable[[Runner], None]:
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
           config_path: str | None = None, variant: str | None = None, backend: str | None = None,
-          seed: int = 0, any_backend: bool = False, progress: Progress = _no_progress) -> Outcome:
-    """MPC tracing with the session's model (exploring first if it has none)."""
+          seed: int = 0, any_backend: bool = False, progress: Progress = _no_progress,
+          create: bool = False) -> Outcome:
+    """MPC tracing with the session's model (exploring first if it has none).
+
+    A missing session is an error unless ``create``: then it is created and explored first,
+    all in this one run (one log), as the sweep's cells do.
+    """
     traj = load_trajectory(trajectory)
     if Session.exists(session_dir):
         session = Session.open(session_dir)
@@ -187,12 +193,15 @@ def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: in
         session.check_compatible(cfg.backend, 2, cfg.algorithm.model.pom_dims, any_backend)
         dataset, model = session.load_dataset(), session.load_model()
     else:
+        if not create:
+            raise UserError(f"{session_dir}: no such session; explore first (selfid explore --session {session_dir}) "
+                            "or pass --create to explore and trace in one run")
         if Path(session_dir).exists() and any(Path(session_dir).iterdir()):
             raise UserError(f"{session_dir}: folder is not empty and not a session")
         cfg = resolve_config(config_path, variant, backend, None)
         obj_name = _check_object(cfg, obj or "orange_cube")
         if initial < 2:
-            raise UserError(f"{session_dir}: no such session, and --initial {initial} is too few to explore (at least 2)")
+            raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
         session = Session.create(session_dir, _setup(cfg, obj_name), configmod.snapshot(cfg))
         dataset, model = None, None
     if model is None and initial < 2 and (dataset is None or len(dataset) < 2):

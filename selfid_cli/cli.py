@@ -65,6 +65,8 @@ def _finish(outcome) -> None:
     from selfid_cli.progress import summary_lines
     for line in summary_lines(outcome):
         out.print(line)
+    if outcome.status == "interrupted":
+        raise typer.Exit(130)
     if outcome.status not in ("finished",):
         raise typer.Exit(1)
 
@@ -97,14 +99,17 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
           variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
+          create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
+                                      "(--initial actions) and trace in one run."),
           quiet: bool = QuietOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
-    Uses the session's model; a new or empty session explores first (--initial actions).
+    Uses the session's model; a session without one explores first (--initial actions).
     """
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
-                                                              _backend(backend), seed, any_backend, progress=p))
+                                                              _backend(backend), seed, any_backend, progress=p,
+                                                              create=create))
     _finish(outcome)
 
 
@@ -181,7 +186,7 @@ def main(argv: Optional[list[str]] = None) -> None:
         hint = f" (try 'selfid {exc.ctx.info_name if exc.ctx and exc.ctx.parent else ''} --help')".replace("  ", " ")
         err.print(f"selfid: error: {exc.format_message()}{hint}", markup=False, soft_wrap=True)
         sys.exit(2)
-    except _click_exc.Abort:
+    except typer.Abort:
         err.print("selfid: aborted", markup=False)
         sys.exit(130)
     except KeyboardInterrupt:

@@ -142,6 +142,10 @@ def _convert(tp: Any, value: Any, doc: YamlDoc, path: tuple) -> Any:
         return {_convert(kt, k, doc, path + (k,)): _convert(vt, v, doc, path + (k,)) for k, v in value.items()}
     if tp is Any:
         return value
+    if tp is dict:
+        if not isinstance(value, dict):
+            raise doc.error(path, f"expected a mapping, got {value!r}")
+        return value
     if tp is bool:
         if not isinstance(value, bool):
             raise doc.error(path, f"expected true or false, got {value!r}")

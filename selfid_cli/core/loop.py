@@ -40,7 +40,7 @@ class LoopParams:
     alpha: float = param(1.0, "a keypoint is reached when the POM is within alpha of it, mm", gt=0)
     gamma: float = param(2.0, "manipulation error that triggers a model update, mm", gt=0)
     b: int = param(3, "adapting actions per model update", ge=0)
-    waypoint_spacing: float = param(0.5, "largest distance between consecutive waypoints of W_i, mm", gt=0)
+    waypoint_spacing: float = param(0.25, "largest distance between consecutive waypoints of W_i, mm", gt=0)
     max_steps_per_keypoint: int = param(60, "MPC steps allowed per keypoint before the trace stops (status step_budget)", ge=1)
     log_all_rollouts: bool = param(False, "log all Q rollouts at each MPC step, not only the chosen one")
 

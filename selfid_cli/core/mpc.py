@@ -41,8 +41,8 @@ class MPCParams:
     sigma: float = param(0.1, "MPC optimization scale, action units", ge=0)
     noise: Literal["std", "variance"] = param(
         "std", "how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
-    aim_offset: Literal[0, 1] = param(
-        1, "waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)")
+    aim_offset: int = param(
+        1, "waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)", ge=0)
     clip_to_bounds: bool = param(
         True, "clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 

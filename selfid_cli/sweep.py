@@ -1,0 +1,337 @@
+"""`selfid sweep EXPERIMENT.yaml`: an experiment grid, each cell an ordinary session.
+
+An experiment file (see configs/experiments/ and docs/experiments.md)::
+
+    name: exp2_sigma
+    out: runs/exp2                 # output folder, relative to the current directory
+    n_jobs: 2                      # parallel processes
+    backend: loky                  # any joblib backend: loky (default), multiprocessing, dask, ray...
+    grid:                          # ordinary cells: explore (initial actions) then trace
+      variant: [default]
+      object: [orange_cube]
+      trajectory: [triangle, square, pi, spiral]
+      initial: [20]
+      sigma: [0.02, 0.05, 0.1]
+      repeats: 5                   # seeds seed0 .. seed0 + repeats - 1
+    transfer:                      # optional: cells that start from a source session's model
+      source_object: orange_cube
+      source_initial: 25
+      objects: [pill_bottle, apple]
+      trajectory: [square]
+      repeats: 4
+
+Cells run in parallel through joblib, so a Dask or Ray cluster runs a large grid with no new
+code (docs/experiments.md). The sweep is resumable: a cell whose session already holds a
+completed run is skipped; a cell that failed (lost grasp, step budget) is recorded with its
+reason and the sweep goes on. Each cell writes its own MCAP log; ``selfid report OUT`` rebuilds
+every figure from those logs alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+import time
+import traceback
+from pathlib import Path
+from typing import Literal
+
+from joblib import Parallel, delayed, parallel_config
+
+from selfid_cli.core.params import ParamError, param
+from selfid_cli.errors import UserError
+from selfid_cli.resources import resolve
+from selfid_cli.session import MANIFEST, atomic_write_json
+from selfid_cli.typedyaml import build, load_yaml
+
+TERMINAL = ("finished", "step_budget", "grasp_lost", "fault")
+
+
+@dataclasses.dataclass(frozen=True)
+class GridSpec:
+    variant: tuple[str, ...] = param(("default",), "algorithm variants: default, paper or one defined under 'variants'")
+    object: tuple[str, ...] = param(("orange_cube",), "objects (names or paths)")
+    trajectory: tuple[str, ...] = param(("square",), "trajectories (names or paths)")
+    initial: tuple[int, ...] = param((20,), "initial exploratory actions", ge=2)
+    sigma: tuple[float, ...] = param((0.1,), "MPC optimization scale, action units", ge=0)
+    repeats: int = param(1, "repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
+    seed0: int = param(0, "seed of the first repeat", ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class TransferSpec:
+    source_object: str = param("orange_cube", "object the source models are explored on")
+    source_initial: int = param(25, "initial exploratory actions of the source sessions", ge=2)
+    objects: tuple[str, ...] = param(("pill_bottle",), "target objects")
+    trajectory: tuple[str, ...] = param(("square",), "trajectories traced on each target")
+    variant: tuple[str, ...] = param(("default",), "algorithm variants: default, paper or one defined under 'variants'")
+    sigma: tuple[float, ...] = param((0.1,), "MPC optimization scale", ge=0)
+    repeats: int = param(1, "repeats (each with its own source session)", ge=1)
+    seed0: int = param(0, "seed of the first repeat", ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class VariantSpec:
+    """A named variant for this experiment: a preset plus algorithm overrides (an ablation)."""
+
+    base: Literal["default", "paper"] = param("default", "the preset it starts from")
+    algorithm: dict = param(default_factory=dict, help="overrides of AlgorithmParams, as in a config file")
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+    name: str = param(help="experiment name")
+    out: str = param(help="output folder (relative to the current directory)")
+    description: str = param("", "what the experiment shows")
+    n_jobs: int = param(2, "parallel jobs (-1: all cores)")
+    backend: str = param("loky", "joblib backend: loky, multiprocessing, threading, dask, ray, ...")
+    config: str | None = param(None, "a run config file applied to every cell (see docs/configuration.md)")
+    variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
+    grid: GridSpec | None = param(None, "ordinary cells")
+    transfer: TransferSpec | None = param(None, "transfer cells")
+
+    def __post_init__(self):
+        if self.grid is None and self.transfer is None:
+            raise ParamError("grid", "give a grid, a transfer block, or both")
+        if self.n_jobs == 0:
+            raise ParamError("n_jobs", "must not be 0")
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    """One session to run. kind: 'trace' (explore then trace), 'source' (explore only) or 'transfer'."""
+
+    kind: str
+    name: str
+    variant: str
+    object: str
+    trajectory: str | None
+    initial: int
+    sigma: float
+    repeat: int
+    seed: int
+    source: str | None = None
+
+    def info(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}".replace(".", "p")
+
+
+def _stem(name: str) -> str:
+    return Path(name).stem
+
+
+def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
+    path = resolve("experiments", name_or_path)
+    doc = load_yaml(path)
+    exp = build(Experiment, doc)
+    from selfid_cli.config import VARIANTS
+    for name, spec in exp.variants.items():
+        if name in VARIANTS:
+            raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
+        _variant_config(exp, name, None, doc)  # validates the overrides now
+    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
+        for v in (block.variant if block is not None else ()):
+            if v not in VARIANTS and v not in exp.variants:
+                raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
+                                                  f"defined here: {', '.join(exp.variants) or 'none'})")
+    # check every object and trajectory now, so a typo fails before anything runs
+    from selfid_cli.plants.sim.objects import load_object
+    from selfid_cli.trajectory_file import load_trajectory
+    blocks = [("grid", exp.grid), ("transfer", exp.transfer)]
+    for key, block in blocks:
+        if block is None:
+            continue
+        objs = block.object if key == "grid" else (block.source_object, *block.objects)
+        for i, o in enumerate(objs):
+            try:
+                load_object(o)
+            except UserError as exc:
+                raise doc.error((key, "object" if key == "grid" else "objects"), str(exc)) from None
+        for t in block.trajectory:
+            try:
+                load_trajectory(t)
+            except UserError as exc:
+                raise doc.error((key, "trajectory"), str(exc)) from None
+    return exp, path
+
+
+def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None):
+    """The RunConfig of a cell's variant: a preset, or a named variant's preset + overrides."""
+    import dataclasses as dc
+
+    from selfid_cli.config import load_run_config
+    from selfid_cli.core.loop import AlgorithmParams
+    from selfid_cli.typedyaml import YamlDoc
+
+    spec = exp.variants.get(variant)
+    cfg = load_run_config(config, spec.base if spec else variant)
+    if spec is not None:
+        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
+        alg = build(AlgorithmParams, d, spec.algorithm, ("variants", variant, "algorithm"), base=cfg.algorithm)
+        cfg = dc.replace(cfg, algorithm=dc.replace(alg, variant=variant))
+    return cfg
+
+
+def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
+    """(sources, cells): sources must finish before the transfer cells that use them."""
+    out, sources = [], []
+    g = exp.grid
+    if g is not None:
+        for v in g.variant:
+            for o in g.object:
+                for t in g.trajectory:
+                    for n in g.initial:
+                        for s in g.sigma:
+                            for r in range(g.repeats):
+                                name = f"{v}-{_stem(o)}-{_stem(t)}-n{n}-s{_fmt(s)}-r{r}"
+                                out.append(Cell("trace", name, v, o, t, n, s, r, g.seed0 + r))
+    tr = exp.transfer
+    if tr is not None:
+        for v in tr.variant:
+            for s in tr.sigma:
+                for r in range(tr.repeats):
+                    src = f"source-{v}-{_stem(tr.source_object)}-n{tr.source_initial}-s{_fmt(s)}-r{r}"
+                    sources.append(Cell("source", src, v, tr.source_object, None, tr.source_initial, s, r, tr.seed0 + r))
+                    for o in tr.objects:
+                        for t in tr.trajectory:
+                            name = f"transfer-{v}-{_stem(tr.source_object)}-to-{_stem(o)}-{_stem(t)}-s{_fmt(s)}-r{r}"
+                            out.append(Cell("transfer", name, v, o, t, 0, s, r, tr.seed0 + r, source=src))
+    return sources, out
+
+
+def _cell_folder(out: str | Path, cell: Cell) -> Path:
+    return Path(out) / ("sources" if cell.kind == "source" else "cells") / cell.name
+
+
+def _completed_run(folder: Path) -> dict | None:
+    """The last run of a cell's session, if it completed (finished or failed for a reason)."""
+    m = folder / MANIFEST
+    if not m.exists():
+        return None
+    try:
+        runs = json.loads(m.read_text()).get("runs", [])
+    except (OSError, ValueError):
+        return None
+    if runs and runs[-1].get("status") in TERMINAL:
+        return runs[-1]
+    return None
+
+
+def _skipped(cell: Cell, out: str | Path) -> dict | None:
+    folder = _cell_folder(out, cell)
+    run = _completed_run(folder)
+    if run is None:
+        return None
+    return {"cell": cell.info(), "session": str(folder), "status": run["status"], "metrics": run.get("metrics", {}),
+            "log": str(folder / run["log"]), "skipped": True, "seconds": 0.0}
+
+
+def run_cell(cell: Cell, exp: Experiment) -> dict:
+    """Run one cell in this process; never raises (a failure is a result)."""
+    import dataclasses as dc
+
+    from selfid_cli import app
+
+    out = exp.out
+    folder = _cell_folder(out, cell)
+    t0 = time.perf_counter()
+    base = {"cell": cell.info(), "session": str(folder)}
+    done = _skipped(cell, out)
+    if done is not None:
+        return done
+    if folder.exists():
+        shutil.rmtree(folder)  # an incomplete cell (crashed run): start it again
+    try:
+        cfg = _variant_config(exp, cell.variant, exp.config)
+        cfg = dc.replace(cfg, algorithm=dc.replace(cfg.algorithm, mpc=dc.replace(cfg.algorithm.mpc, sigma=cell.sigma)))
+        if cell.kind == "source":
+            oc = app.explore(str(folder), cell.object, cell.initial, cfg, seed=cell.seed)
+        elif cell.kind == "transfer":
+            src = Path(out) / "sources" / cell.source
+            oc = app.transfer(str(src), str(folder), cell.object, cell.trajectory, cfg, seed=cell.seed)
+        else:
+            oc = app.trace(cell.trajectory, str(folder), cell.object, cell.initial, cfg, seed=cell.seed, create=True)
+        return {**base, "status": oc.status, "metrics": oc.metrics, "log": str(oc.log),
+                "skipped": False, "seconds": time.perf_counter() - t0}
+    except Exception as exc:  # a broken cell must not stop the sweep
+        return {**base, "status": "error", "reason": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(limit=3), "skipped": False, "seconds": time.perf_counter() - t0}
+
+
+@dataclasses.dataclass
+class SweepResult:
+    experiment: Experiment
+    out: Path
+    results: list
+    seconds: float
+
+
+def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task) -> list[dict]:
+    results = []
+    pending = []
+    for c in todo:  # finished cells are skipped here, without starting a worker
+        done = _skipped(c, exp.out)
+        if done is None:
+            pending.append(c)
+        else:
+            results.append(done)
+            if bar is not None:
+                bar.advance(task)
+    todo = pending
+    if not todo:
+        return results
+    with parallel_config(backend=exp.backend, n_jobs=jobs):
+        par = Parallel(return_as="generator_unordered")
+        for res in par(delayed(run_cell)(c, exp) for c in todo):
+            results.append(res)
+            if bar is not None:
+                bar.advance(task)
+    return results
+
+
+def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: bool = True) -> SweepResult:
+    exp, path = load_experiment(experiment)
+    out = Path(exp.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sources, todo = cells(exp)
+    n_jobs = jobs if jobs is not None else exp.n_jobs
+    t0 = time.perf_counter()
+    bar = task = None
+    ctx = None
+    if progress and console is not None:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+        ctx = Progress(TextColumn(exp.name), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                       TimeRemainingColumn(), console=console)
+        bar = ctx.__enter__()
+        task = bar.add_task(exp.name, total=len(sources) + len(todo))
+    try:
+        results = _run_all(sources, exp, n_jobs, bar, task)
+        results += _run_all(todo, exp, n_jobs, bar, task)
+    finally:
+        if ctx is not None:
+            ctx.__exit__(None, None, None)
+    seconds = time.perf_counter() - t0
+    order = {c.name: i for i, c in enumerate(sources + todo)}
+    results.sort(key=lambda r: order.get(r["cell"]["name"], 0))
+    atomic_write_json(out / "sweep.json", {"experiment": dataclasses.asdict(exp), "file": str(path),
+                                           "seconds": seconds, "n_jobs": n_jobs, "results": results})
+    return SweepResult(exp, out, results, seconds)
+
+
+def summary_lines(res: SweepResult) -> list[str]:
+    from collections import Counter
+    ran = [r for r in res.results if not r.get("skipped")]
+    counts = Counter(r["status"] for r in res.results)
+    lines = [f"{res.experiment.name}: {len(res.results)} cells ({len(ran)} run, {len(res.results) - len(ran)} already done) "
+             f"in {res.seconds:.1f} s -> {res.out}"]
+    lines.append("  " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    for r in res.results:
+        if r["status"] == "error":
+            lines.append(f"  error in {r['cell']['name']}: {r['reason']}")
+    lines.append(f"  figures: selfid report {res.out} --out {res.out / 'report'}")
+    return lines

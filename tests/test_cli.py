@@ -1,0 +1,174 @@
+"""The commands as a user runs them: outputs, exit codes, sessions, logs, bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from selfid_cli.cli import main
+from selfid_cli.mcaplog import read_log
+from selfid_cli.session import Session
+
+LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
+
+
+def run(capsys, *args):
+    with pytest.raises(SystemExit) as exc:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+@pytest.fixture
+def traj(tmp_path):
+    f = tmp_path / "short.yaml"
+    f.write_text(LINE)
+    return str(f)
+
+
+@pytest.fixture
+def explored(tmp_path, capsys):
+    s = tmp_path / "sess"
+    code, out, err = run(capsys, "explore", "--session", str(s), "--object", "orange_cube", "--initial", "8", "-q")
+    assert code == 0, out + err
+    return s
+
+
+def test_version_and_help(capsys):
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.startswith("selfid ")
+    for cmd in ("explore", "trace", "transfer", "report", "sweep"):
+        code, out, _ = run(capsys, cmd, "--help")
+        assert code == 0 and "Usage" in out
+
+
+def test_explore_then_trace_writes_a_session_and_a_log(explored, traj, capsys):
+    code, out, err = run(capsys, "trace", traj, "--session", str(explored), "-q")
+    assert code == 0, out + err
+    assert "keypoints 2/2 reached" in out and "status    finished" in out
+    s = Session.open(explored)
+    assert [r["command"] for r in s.manifest["runs"]] == ["explore", "trace"]
+    assert s.manifest["versions"]["numpy"] and s.manifest["config"]["variant"] == "default"
+    for name, entry in s.manifest["artifacts"].items():
+        assert len(entry["sha256"]) == 64
+    summary = json.loads((explored / "summary.json").read_text())
+    m = summary["runs"][-1]["metrics"]
+    # the log, read with the mcap library's own (seeking) reader: every control and observation
+    log = explored / s.manifest["runs"][-1]["log"]
+    topics = {}
+    with open(log, "rb") as f:
+        for _schema, channel, message in make_reader(f).iter_messages():
+            topics.setdefault(channel.topic, []).append(json.loads(message.data))
+    controls = topics["/control"]
+    assert len(controls) == m["actions"] == m["mpc_steps"] + m["adapt_actions"] + m["explore_actions"]
+    assert len(topics["/observation"]) == m["actions"] + 1
+    assert len(topics["/reference"]) == m["mpc_steps"] and len(topics["/mpc/best"]) == m["mpc_steps"]
+    assert sum(c["phase"] == "mpc" for c in controls) == m["mpc_steps"]
+    assert [c["t"] for c in controls] == list(range(len(controls)))
+    assert topics["/summary"][0]["status"] == "finished"
+    kinds = [e["kind"] for e in topics["/event"]]
+    assert "trace_started" in kinds and kinds.count("keypoint_reached") == 2 and "trace_finished" in kinds
+    assert all(set(p["pose"]["position"]) == {"x", "y", "z"} for p in topics["/pom"])
+
+
+def test_same_seed_reproduces_a_trace_bit_for_bit(tmp_path, traj, capsys):
+    logs = []
+    for name in ("a", "b"):
+        code, out, err = run(capsys, "trace", traj, "--session", str(tmp_path / name), "--create", "--initial", "8", "-q",
+                             "--seed", "3")
+        assert code == 0, out + err
+        logs.append(read_log(next((tmp_path / name / "runs").glob("*.mcap"))))
+    for topic in ("control", "observation", "reference"):
+        assert logs[0][topic] == logs[1][topic]
+
+
+def test_transfer_starts_without_exploring(explored, traj, tmp_path, capsys):
+    new = tmp_path / "new"
+    code, out, err = run(capsys, "transfer", traj, "--from", str(explored), "--session", str(new),
+                         "--object", "pill_bottle", "-q")
+    assert code == 0, out + err
+    assert "0 exploratory" in out
+    s = Session.open(new)
+    assert s.manifest["provenance"]["source_object"] == "orange_cube"
+    assert s.setup["object"] == "pill_bottle"
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+@pytest.mark.parametrize("case", ["missing_session", "bad_trajectory", "unknown_object", "bad_object_file",
+                                  "incompatible_model", "tampered_model", "missing_source", "bad_config"])
+def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp_path, capsys):
+    before = _snapshot(explored)
+    bad = tmp_path / "bad.yaml"
+    if case == "missing_session":
+        args = ["trace", traj, "--session", str(tmp_path / "nowhere")]
+        needle = "no such session"
+    elif case == "bad_trajectory":
+        bad.write_text("keypoints:\n  - [1, 2]\n  - [oops, 2]\n")
+        args = ["trace", str(bad), "--session", str(explored)]
+        needle = f"{bad}:3: keypoints[1]: expected finite numbers"
+    elif case == "unknown_object":
+        args = ["trace", traj, "--session", str(explored), "--object", "teapot"]
+        needle = "unknown object 'teapot'"
+    elif case == "bad_object_file":
+        bad.write_text("name: x\nshape: {type: circle, diameter_mm: 0}\n")
+        args = ["explore", "--session", str(explored), "--object", str(bad)]
+        needle = f"{bad}:2: shape.diameter_mm: must be > 0"
+    elif case == "incompatible_model":
+        args = ["trace", traj, "--session", str(explored), "--variant", "paper"]
+        needle = "maps 2-D POM motions"
+    elif case == "tampered_model":
+        model = explored / "model.joblib"
+        model.write_bytes(model.read_bytes()[:-1] + b"\x00")
+        before = _snapshot(explored)
+        args = ["trace", traj, "--session", str(explored)]
+        needle = "do not match the hash"
+    elif case == "missing_source":
+        args = ["transfer", traj, "--from", str(tmp_path / "nowhere"), "--session", str(tmp_path / "t"), "--object", "apple"]
+        needle = "no such session"
+    else:
+        bad.write_text("algorithm:\n  mpc:\n    Q: 0\n")
+        args = ["trace", traj, "--session", str(explored), "--config", str(bad)]
+        needle = f"{bad}:3: algorithm.mpc.Q: must be >= 1"
+    code, out, err = run(capsys, *args)
+    assert code == 2
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert len(lines) == 1 and needle in lines[0] and lines[0].startswith("selfid: error: "), err
+    assert "Traceback" not in out + err
+    assert _snapshot(explored) == before
+    assert not (tmp_path / "t").exists()
+
+
+def test_a_killed_trace_leaves_a_session_that_opens_and_a_readable_log(explored, tmp_path):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "trace", "spiral", "--session", str(explored), "-q"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    log = explored / "runs" / "002-trace.mcap"
+    deadline = time.time() + 60
+    n = 0
+    while time.time() < deadline:
+        if log.exists():
+            n = len(read_log(log).get("control", []))
+            if n >= 15:
+                break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert n >= 15, "the trace should have been running"
+    s = Session.open(explored)  # the manifest is intact; the killed run is marked
+    assert s.manifest["runs"][-1]["status"] == "crashed"
+    assert s.load_model() is not None
+    data = read_log(log)
+    controls, obs = data["control"], data["observation"]
+    assert len(controls) >= n
+    # every executed control's observation is there, except at most the step in flight
+    assert len(obs) in (len(controls), len(controls) + 1)
+    assert [c["t"] for c in controls] == list(range(len(controls)))
