@@ -93,3 +93,30 @@ def test_bounds_clip_rollout_controls():
     assert np.all(res.rollouts_u >= lo - 1e-12) and np.all(res.rollouts_u <= hi + 1e-12)
     free = mpc_step(model, np.zeros(2), W, MPCParams(clip_to_bounds=False), np.random.default_rng(0), bounds=(lo, hi))
     assert np.abs(free.rollouts_u).max() > 0.5
+
+
+def test_fast_path_gives_the_same_control_as_sklearn_predict():
+    from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
+
+    rng = np.random.default_rng(0)
+    U = rng.uniform(-1, 1, size=(30, 2))
+    dZ = np.c_[U @ A.T + 0.05 * np.sin(3 * U), np.zeros(30)] + rng.normal(0, 0.1, size=(30, 3))
+    fast = ManipulationModel(ModelParams()).fit(Dataset(U, dZ, ["explore"] * 30), np.random.default_rng(1))
+
+    class Sklearn:
+        dims = 2
+
+        def forward(self, X):
+            return fast.forward_.predict_sklearn(X)
+
+        def inverse(self, X):
+            return fast.inverse_.predict_sklearn(X)
+
+    W = segment_waypoints(np.zeros(2), np.array([3.0, -1.0]), 0.25)
+    for seed in range(20):
+        z = np.random.default_rng(100 + seed).normal(0, 0.3, 2)
+        a = mpc_step(fast, z, W, MPCParams(), np.random.default_rng(seed))
+        b = mpc_step(Sklearn(), z, W, MPCParams(), np.random.default_rng(seed))
+        assert a.best == b.best
+        assert np.allclose(a.control, b.control, rtol=1e-9, atol=1e-12)
+        assert np.allclose(a.rollouts_z, b.rollouts_z, rtol=1e-9, atol=1e-9)

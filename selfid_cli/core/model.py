@@ -136,19 +136,43 @@ class GPMap:
         self.y_mean_ = np.atleast_1d(gp._y_train_mean).astype(float)
         self.y_std_ = np.atleast_1d(gp._y_train_std).astype(float)
         self.n_out_ = Y.shape[1]
+        self._fold()
         return self
+
+    def _fold(self) -> None:
+        """Fold standardization, length scales, amplitude and target normalization into a few
+        arrays, so ``predict`` is a handful of numpy calls. With a = (x - mean) / scale / ls / sqrt(2)
+        and t_j the training inputs alike: -|a - t_j|^2 / 2 in the original units becomes
+        2 a.t_j - |a|^2 - |t_j|^2, and
+
+            y = exp(a @ T2 - |a|^2 + tn) @ W + x @ B + c
+        """
+        r = 1.0 / np.sqrt(2.0)
+        s = self.inv_ls_ / self.x_scale_ * r
+        self._s = s
+        self._o = self.x_mean_ * s
+        T = self.Xl_train_ * r
+        self._T2 = 2.0 * T.T                          # (n_in, n)
+        self._tn = -(T * T).sum(axis=1)               # (n,)
+        self._W = self.alpha_ * (self.amp_ * self.y_std_)[None, :]
+        self._B = self.B_[:-1] / self.x_scale_[:, None]
+        self._c = self.B_[-1] - (self.x_mean_ / self.x_scale_) @ self.B_[:-1] + self.y_mean_
 
     def _affine(self, Xs: np.ndarray) -> np.ndarray:
         return Xs @ self.B_[:-1] + self.B_[-1]
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Posterior mean at X (m, n_in) -> (m, n_out); the fast numpy path."""
-        Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
-        Xl = Xs * self.inv_ls_
-        d2 = ((Xl[:, None, :] - self.Xl_train_[None, :, :]) ** 2).sum(axis=-1)
-        K = self.amp_ * np.exp(-0.5 * d2)
-        resid = (K @ self.alpha_) * self.y_std_ + self.y_mean_
-        return self._affine(Xs) + resid
+        """Posterior mean at X, a float array (m, n_in) -> (m, n_out); the fast path (``_fold``)."""
+        a = X * self._s
+        a -= self._o
+        e = a @ self._T2
+        e += self._tn
+        e -= (a * a).sum(axis=1)[:, None]
+        np.exp(e, out=e)
+        out = e @ self._W
+        out += X @ self._B
+        out += self._c
+        return out
 
     def predict_sklearn(self, X: np.ndarray) -> np.ndarray:
         """Posterior mean through scikit-learn's ``predict`` (the reference for the fast path)."""
@@ -187,11 +211,11 @@ class ManipulationModel:
 
     def forward(self, U: np.ndarray) -> np.ndarray:
         """Gamma: controls (m, C) -> predicted POM motions (m, dims), mm."""
-        return self.forward_.predict(U)
+        return self.forward_.predict(np.asarray(U, dtype=float))
 
     def inverse(self, dZ: np.ndarray) -> np.ndarray:
         """Gamma^-1: desired POM motions (m, dims) mm -> controls (m, C)."""
-        return self.inverse_.predict(dZ)
+        return self.inverse_.predict(np.asarray(dZ, dtype=float))
 
     def describe(self) -> dict:
         return {"points": self.n_points_, "forward": self.forward_.describe(), "inverse": self.inverse_.describe()}

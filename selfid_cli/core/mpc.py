@@ -83,19 +83,25 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
     idx_aim = np.minimum(j + np.arange(L) + params.aim_offset, M - 1)
     idx_cost = np.minimum(j + np.arange(L + 1), M - 1)
     zs = np.empty((Q, L + 1, D))
-    us = None
     zs[:, 0] = z0
+    targets = waypoints[idx_aim]
+    clip = params.clip_to_bounds and bounds is not None
+    us = noise = None
     for k in range(L):
-        u = model.inverse(waypoints[idx_aim[k]] - zs[:, k])  # Eq. 8, all Q rollouts at once
-        u = u + rng.normal(0.0, std, size=u.shape) if std > 0 else u
-        if params.clip_to_bounds and bounds is not None:
-            u = np.clip(u, bounds[0], bounds[1])
+        u = model.inverse(targets[k] - zs[:, k])  # Eq. 8, all Q rollouts at once
         if us is None:
-            us = np.empty((Q, L, u.shape[1]))
+            C = u.shape[1]
+            us = np.empty((Q, L, C))
+            # xi for every step at once: the same numbers, in the same order, as L draws of (Q, C)
+            noise = rng.normal(0.0, std, size=(L, Q, C)) if std > 0 else None
+        if noise is not None:
+            u += noise[k]
+        if clip:
+            np.clip(u, bounds[0], bounds[1], out=u)
         us[:, k] = u
         zs[:, k + 1] = model.forward(u) + zs[:, k]
-    costs = np.linalg.norm(zs - waypoints[idx_cost][None, :, :], axis=-1).sum(axis=1)  # Eq. 9
+    diff = zs - waypoints[idx_cost]
+    costs = np.sqrt((diff * diff).sum(axis=-1)).sum(axis=1)  # Eq. 9
     best = int(np.argmin(costs))
-    assert us is not None
     return MPCResult(control=us[best, 0].copy(), j_star=j, horizon=L, rollouts_z=zs,
                      rollouts_u=us, costs=costs, best=best)
