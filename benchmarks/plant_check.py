@@ -1,7 +1,7 @@
 """`selfid plant check` on all five shipped objects, as one table.
 
-Per object: a random walk of 300 increments uniform in [-l, l]^2 (l = 1, the default
-exploration range) from the start grasp; the workspace scan's largest box around the start POM
+Per object: a random walk of 300 increments uniform in [-l, l]^2 (l = 2 action units, the
+default exploration range) from the start grasp; the workspace scan's largest box around the start POM
 (the shipped trajectories need 10.0 x 8.9 mm with 1 mm to spare); that box's corners and edge
 midpoints reached in closed loop; the Jacobian change between the centre and those points.
 Several seeds of the random walk can be given to see how often the grasp holds.
@@ -30,11 +30,11 @@ def one(name: str, seeds: list[int]) -> dict:
     cfg = load_sim_config()
     t0 = time.perf_counter()
     plant = SimPlant(cfg, load_object(name), seed=0)
-    res = check(plant, 300, 24, True, 1.0, seeds[0])
+    res = check(plant, 300, 24, True, 2.0, seeds[0])
     held = [res["walk"].held]
     for s in seeds[1:]:
         p = SimPlant(cfg, load_object(name), seed=0)
-        held.append(random_walk(p, 300, 1.0, np.random.default_rng(s)).held)
+        held.append(random_walk(p, 300, 2.0, np.random.default_rng(s)).held)
     res["held"] = held
     res["width"] = load_object(name).width_mm()
     res["seconds"] = time.perf_counter() - t0

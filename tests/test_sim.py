@@ -39,7 +39,7 @@ def test_sim_plant_implements_the_interface(cfg):
 
 
 def test_300_random_increments_keep_the_grasp(cfg):
-    l = 1.0  # the default exploration range
+    l = 2.0  # the default exploration range
     with SimPlant(cfg, load_object("pill_bottle"), seed=0) as p:
         walk = pc.random_walk(p, 300, l, np.random.default_rng(0))
     assert walk.held, walk.reason

@@ -27,10 +27,12 @@ from selfid_cli.plants.base import GraspLost, Observation, Plant, PlantFault
 class ExplorationParams:
     """Exploratory actions (Alg. 2)."""
 
-    l: float = param(1.0, "random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
+    l: float = param(2.0, "random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
     density_fraction: float = param(
         0.25, "share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
     mirrored: bool = param(True, "random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
+    adapt: Literal["density", "random"] = param(
+        "density", "how adapting actions are chosen: 'density' (Eq. 5, the paper) or 'random' (like the initial random actions)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,11 +177,17 @@ class Runner:
 
     # -- Alg. 2 ---------------------------------------------------------------------------
     def self_identify(self, d: int, a: int, phase: str = "explore") -> ManipulationModel:
-        """d random and a density-chosen exploratory actions, then fit (Alg. 2)."""
+        """d random and a density-chosen exploratory actions, then fit (Alg. 2).
+
+        For adapting actions (Alg. 1 line 9, d = 0) with ``exploration.adapt == 'random'`` the
+        a actions are random ones instead (mirrored as configured).
+        """
         if self.state.z is None:
             self.start()
         ex = self.params.exploration
         C = self.plant.control_dim
+        if phase == "adapt" and ex.adapt == "random":
+            d, a = a, 0
         for u in random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored):
             self._explore_one(u, phase)
         dims = self.params.model.pom_dims

@@ -1,0 +1,13 @@
+# The paper's Sec. VI-B (Fig. 9): 10, 15, 20, 25, 30 initial exploratory actions x 5 objects
+# x 4 trajectories x 5 repeats, sigma = 0.1; both variants (500 traces each).
+name: exp1_initial_actions
+description: manipulation error and adapting actions vs the number of initial exploratory actions
+out: runs/exp1
+n_jobs: 2
+grid:
+  variant: [default, paper]
+  object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
+  trajectory: [triangle, square, pi, spiral]
+  initial: [10, 15, 20, 25, 30]
+  sigma: [0.1]
+  repeats: 5
