@@ -55,6 +55,7 @@ class Run:
     start: np.ndarray | None          # (2,)
     z: np.ndarray                     # (n+1, 2) measured POM after each action (row 0 = start)
     phases: list                      # phase of action i (z[i] -> z[i+1])
+    U: np.ndarray                     # (n, C) requested controls
     errors: np.ndarray                # per MPC step, mm
     errors_true: np.ndarray
     reached: int
@@ -71,6 +72,16 @@ class Run:
     @property
     def mpc_steps(self) -> int:
         return self.phases.count("mpc")
+
+    @property
+    def reversal_rate(self) -> float | None:
+        """Share of consecutive MPC controls pointing in opposite directions (u_t . u_t-1 < 0):
+        high when the controller dithers in place instead of moving along the path."""
+        idx = [i for i, p in enumerate(self.phases) if p == "mpc"]
+        pairs = [(a, b) for a, b in zip(idx, idx[1:]) if b == a + 1]
+        if not pairs:
+            return None
+        return float(np.mean([np.dot(self.U[a], self.U[b]) < 0 for a, b in pairs]))
 
     @property
     def finished(self) -> bool:
@@ -103,6 +114,7 @@ def load_run(path: Path) -> Run | None:
     obs = data.get("observation", [])
     z = np.array([o["z_mm"][:2] for o in obs]) if obs else np.zeros((0, 2))
     phases = [c["phase"] for c in controls][: max(len(obs) - 1, 0)]
+    U = np.array([c["u"] for c in controls][: len(phases)]) if phases else np.zeros((0, 2))
     refs = data.get("reference", [])
     errors = np.array([r["error_mm"] for r in refs], dtype=float)
     errors_true = np.array([np.nan if r.get("error_true_mm") is None else r["error_true_mm"] for r in refs], dtype=float)
@@ -121,7 +133,7 @@ def load_run(path: Path) -> Run | None:
     return Run(path=path, command=run.get("command", "?"), variant=run.get("variant", "?"), seed=run.get("seed", 0),
                object=info.get("object", "?"), trajectory=info.get("trajectory"), initial=int(info.get("initial") or 0),
                sigma=sigma, transfer_from=info.get("transferred_from"), source_object=info.get("source_object"),
-               status=status, complete=complete, keypoints=keypoints, start=start, z=z, phases=phases,
+               status=status, complete=complete, keypoints=keypoints, start=start, z=z, phases=phases, U=U,
                errors=errors, errors_true=errors_true, reached=reached,
                total=0 if keypoints is None else len(keypoints))
 
@@ -154,7 +166,7 @@ def load_runs(inputs: list[str]) -> list[Run]:
 # -- tables -----------------------------------------------------------------------------------
 RUN_FIELDS = ["log", "command", "variant", "object", "trajectory", "initial", "sigma", "seed", "transfer_from_object",
               "status", "complete", "keypoints_reached", "keypoints_total", "error_mean_mm", "error_max_mm",
-              "error_true_mean_mm", "error_true_max_mm", "explore_actions", "adapt_actions", "mpc_steps"]
+              "error_true_mean_mm", "error_true_max_mm", "explore_actions", "adapt_actions", "mpc_steps", "reversal_rate"]
 
 
 def _row(r: Run) -> dict:
@@ -163,7 +175,8 @@ def _row(r: Run) -> dict:
             "transfer_from_object": r.source_object or "", "status": r.status, "complete": r.complete,
             "keypoints_reached": r.reached, "keypoints_total": r.total, "error_mean_mm": r.error_mean(),
             "error_max_mm": r.error_max(), "error_true_mean_mm": r.error_mean(True), "error_true_max_mm": r.error_max(True),
-            "explore_actions": r.explore_actions, "adapt_actions": r.adapt_actions, "mpc_steps": r.mpc_steps}
+            "explore_actions": r.explore_actions, "adapt_actions": r.adapt_actions, "mpc_steps": r.mpc_steps,
+            "reversal_rate": r.reversal_rate}
 
 
 def _group_key(r: Run) -> tuple:
@@ -195,6 +208,7 @@ def summary_rows(runs: list[Run]) -> list[dict]:
             "adapt_median": float(np.median([r.adapt_actions for r in rs])) if rs else None,
             "explore_mean": float(np.mean([r.explore_actions for r in rs])) if rs else None,
             "mpc_steps_mean": float(np.mean([r.mpc_steps for r in rs])) if rs else None,
+            "reversal_rate_mean": mean([r.reversal_rate for r in rs]),
         })
     return rows
 
@@ -224,7 +238,8 @@ def write_tables(runs: list[Run], out: Path) -> list[Path]:
         cols = [("variant", "variant"), ("kind", "kind"), ("initial", "initial"), ("sigma", "sigma"),
                 ("finished", "finished"), ("error_mean_mm", "mean error mm"), ("error_true_mean_mm", "mean true error mm"),
                 ("error_max_mm", "max error mm"), ("adapt_mean", "adapting mean"), ("adapt_median", "adapting median"),
-                ("explore_mean", "exploratory mean"), ("mpc_steps_mean", "MPC steps mean")]
+                ("explore_mean", "exploratory mean"), ("mpc_steps_mean", "MPC steps mean"),
+                ("reversal_rate_mean", "control reversals")]
         lines = ["| " + " | ".join(c[1] for c in cols) + " |", "|" + "---|" * len(cols)]
         for row in rows:
             vals = []

@@ -1,0 +1,250 @@
+"""The Dynamixel bus through dynamixel-sdk: connect, check, configure, sync write and read.
+
+Register addresses come from control_tables (data, per servo family). Every call checks the
+communication result and the status packet's error byte; problems become one-line errors:
+``HardwareSetupError`` (a UserError: no port, wrong baud, missing id, wrong model) before the run,
+``PlantFault`` (overload, hardware error, lost servo) during it.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from selfid_cli.errors import UserError
+from selfid_cli.plants.base import PlantFault
+from selfid_cli.plants.hardware.config import ServoConfig
+from selfid_cli.plants.hardware.control_tables import (HARDWARE_ERROR_BITS, P1_ERROR_BITS, TABLES, ControlTable,
+                                                        decode_bits)
+
+
+class HardwareSetupError(UserError):
+    """The hardware is not set up as the config says (port, baud, ids, models)."""
+
+
+def _sdk():
+    try:
+        import dynamixel_sdk
+    except ImportError:  # pragma: no cover - dynamixel-sdk is a dependency
+        raise HardwareSetupError("the hardware backend needs dynamixel-sdk: pip install 'dynamixel-sdk>=4.1'") from None
+    return dynamixel_sdk
+
+
+def _has_header_pattern(data: bytes) -> bool:
+    return b"\xff\xff\xfd" in data
+
+
+class DynamixelBus:
+    """The servos of one Model O on one serial port."""
+
+    def __init__(self, cfg: ServoConfig):
+        self.cfg = cfg
+        self.table: ControlTable = TABLES[cfg.model]
+        self.ids = [m.id for m in cfg.motors]
+        self.port = None
+        self.ph = None
+        self.models: dict[int, int] = {}
+        self.last_errors: dict[int, int] = {}
+
+    # -- connection -------------------------------------------------------------------------
+    def open(self) -> None:
+        sdk = _sdk()
+        self.port = sdk.PortHandler(self.cfg.port)
+        try:
+            opened = self.port.openPort()
+        except Exception as exc:  # pyserial raises on a missing device
+            opened = False
+            reason = str(exc)
+        else:
+            reason = ""
+        if not opened:
+            self.port = None
+            raise HardwareSetupError(f"cannot open the servo port {self.cfg.port}{': ' + reason if reason else ''} "
+                                     "(is the U2D2 plugged in? is servos.port right?)")
+        if not self.port.setBaudRate(self.cfg.baud):
+            self.close_port()
+            raise HardwareSetupError(f"{self.cfg.port}: baud rate {self.cfg.baud} refused by the port")
+        self.ph = sdk.PacketHandler(self.cfg.protocol)
+
+    def close_port(self) -> None:
+        if self.port is not None:
+            try:
+                self.port.closePort()
+            finally:
+                self.port = None
+
+    def _result(self, what: str, dxl_id: int, comm: int, error: int) -> None:
+        sdk = _sdk()
+        if comm != sdk.COMM_SUCCESS:
+            raise PlantFault(f"servo {dxl_id}: {what} failed: {self.ph.getTxRxResult(comm)}")
+        if error:
+            self.last_errors[dxl_id] = error
+            if self.cfg.protocol == 2.0 and error & 0x80:
+                return  # Alert: a hardware error is set; read_hardware_errors reports it
+            if error & 0x7F:
+                raise PlantFault(f"servo {dxl_id}: {what}: {self.ph.getRxPacketError(error)}")
+
+    def ping(self) -> tuple[dict[int, int], list[int]]:
+        """Ping every configured id: ({id: model number}, [ids that did not answer])."""
+        sdk = _sdk()
+        found, missing = {}, []
+        for i in self.ids:
+            model, comm, _err = self.ph.ping(self.port, i)
+            if comm == sdk.COMM_SUCCESS:
+                found[i] = model
+            else:
+                missing.append(i)
+        return found, missing
+
+    def check(self) -> None:
+        """Ping all, check the model numbers; raise HardwareSetupError on the first problem."""
+        found, missing = self.ping()
+        if not found:
+            raise HardwareSetupError(
+                f"no servo answered on {self.cfg.port} at {self.cfg.baud} baud with Protocol {self.cfg.protocol} "
+                "(wrong baud rate or protocol, no power, or a loose cable?)")
+        if missing:
+            raise HardwareSetupError(f"servo id {missing[0]} did not answer on {self.cfg.port} "
+                                     f"(found ids {sorted(found)}; check servos.motors ids and the daisy chain)")
+        for i, model in found.items():
+            if model not in self.table.model_numbers:
+                raise HardwareSetupError(f"servo id {i} is model number {model}, not a {self.table.name} "
+                                         f"({', '.join(f'{n}={m}' for n, m in self.table.model_numbers.items())}); "
+                                         "check servos.model")
+        self.models = found
+
+    # -- register access ----------------------------------------------------------------------
+    def write(self, dxl_id: int, name: str, value: int) -> None:
+        addr, size = self.table.reg(name)
+        fn = {1: self.ph.write1ByteTxRx, 2: self.ph.write2ByteTxRx, 4: self.ph.write4ByteTxRx}[size]
+        comm, error = fn(self.port, dxl_id, addr, int(value) & ((1 << (8 * size)) - 1))
+        self._result(f"write {name}", dxl_id, comm, error)
+
+    def read(self, dxl_id: int, name: str, signed: bool = False) -> int:
+        addr, size = self.table.reg(name)
+        fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
+        value, comm, error = fn(self.port, dxl_id, addr)
+        self._result(f"read {name}", dxl_id, comm, error)
+        if signed and value >= 1 << (8 * size - 1):
+            value -= 1 << (8 * size)
+        return value
+
+    # -- setup --------------------------------------------------------------------------------
+    def force_limit_raw(self) -> int:
+        t = self.table
+        if t.protocol == 2.0:
+            return int(round(self.cfg.force_limit * t.stall_current_A / t.current_unit_A))
+        return int(round(self.cfg.force_limit * t.torque_limit_max))
+
+    def configure(self, limits: dict[int, tuple[int, int]]) -> None:
+        """Torque off, write the EEPROM settings (mode, limits), then torque on.
+
+        ``limits``: id -> (lowest, highest) goal in ticks, the calibrated range; on Protocol 2.0
+        they go into the servo's own position limits too, so it refuses anything outside.
+        """
+        t = self.table
+        for i in self.ids:
+            self.write(i, "torque_enable", 0)
+        for i in self.ids:
+            lo, hi = limits[i]
+            if t.protocol == 2.0:
+                self.write(i, "operating_mode", t.position_mode)
+                self.write(i, "current_limit", self.force_limit_raw())
+                self.write(i, "min_position_limit", lo)
+                self.write(i, "max_position_limit", hi)
+            else:
+                self.write(i, "cw_angle_limit", lo)
+                self.write(i, "ccw_angle_limit", hi)
+        for i in self.ids:
+            if t.protocol == 2.0:
+                self.write(i, "profile_velocity", max(1, int(round(self.cfg.profile_velocity_rpm / 0.229))))
+                self.write(i, "goal_current", self.force_limit_raw())
+            else:
+                self.write(i, "moving_speed", max(1, int(round(self.cfg.profile_velocity_rpm / 0.114))))
+                self.write(i, "torque_limit", self.force_limit_raw())
+
+    def torque_on(self, goals: dict[int, int]) -> None:
+        """Set goals to where each servo is, then enable torque (no jump when torque comes on)."""
+        for i in self.ids:
+            self.write(i, "goal_position", goals[i])
+            self.write(i, "torque_enable", 1)
+
+    def torque_off(self) -> list[str]:
+        """Release every servo, trying all of them even if some fail; returns the failures."""
+        failures = []
+        if self.port is None or self.ph is None:
+            return failures
+        for i in self.ids:
+            try:
+                self.write(i, "torque_enable", 0)
+            except Exception as exc:  # keep going: every servo must be tried
+                failures.append(f"servo {i}: {exc}")
+        return failures
+
+    # -- the hot path -------------------------------------------------------------------------
+    def write_goals(self, goals: dict[int, int]) -> None:
+        sdk = _sdk()
+        addr, size = self.table.reg("goal_position")
+        group = sdk.GroupSyncWrite(self.port, self.ph, addr, size)
+        payload = b""
+        for i, g in goals.items():
+            data = struct.pack("<i" if size == 4 else "<H", int(g))
+            payload += bytes([i]) + data
+            group.addParam(i, list(data))
+        # dynamixel-sdk 4.1 never byte-stuffs what it sends (shared/reference/NOTES.md): refuse a
+        # payload holding the header pattern rather than let the servo misread it
+        if _has_header_pattern(payload):
+            raise PlantFault(f"goal payload {payload.hex()} contains FF FF FD; not sent")
+        comm = group.txPacket()
+        if comm != sdk.COMM_SUCCESS:
+            raise PlantFault(f"sync write of goal positions failed: {self.ph.getTxRxResult(comm)}")
+
+    def read_state(self) -> dict[int, tuple[int, int, bool]]:
+        """{id: (present position ticks, load (signed raw current or load), moving)}."""
+        sdk = _sdk()
+        out = {}
+        if self.table.protocol == 2.0:
+            start = self.table.reg("moving")[0]
+            end = sum(self.table.reg("present_position"))
+            group = sdk.GroupSyncRead(self.port, self.ph, start, end - start)
+            for i in self.ids:
+                group.addParam(i)
+            comm = group.txRxPacket()
+            if comm != sdk.COMM_SUCCESS:
+                raise PlantFault(f"sync read of the servo states failed: {self.ph.getTxRxResult(comm)}")
+            for i in self.ids:
+                if not group.isAvailable(i, start, end - start):
+                    raise PlantFault(f"servo {i} did not answer the sync read")
+                moving = group.getData(i, start, 1)
+                a, s = self.table.reg("present_current")
+                cur = group.getData(i, a, s)
+                cur = cur - (1 << 16) if cur >= 1 << 15 else cur
+                a, s = self.table.reg("present_position")
+                pos = group.getData(i, a, s)
+                pos = pos - (1 << 32) if pos >= 1 << 31 else pos
+                out[i] = (pos, cur, bool(moving))
+        else:
+            for i in self.ids:
+                pos = self.read(i, "present_position")
+                load = self.read(i, "present_load")
+                load = -(load & 0x3FF) if load & 0x400 else load & 0x3FF
+                out[i] = (pos, load, bool(self.read(i, "moving")))
+        return out
+
+    def hardware_errors(self) -> dict[int, list[str]]:
+        """Hardware errors (overload, overheating, ...) of the servos that report one."""
+        out = {}
+        if self.table.protocol == 2.0:
+            for i in self.ids:
+                v = self.read(i, "hardware_error_status")
+                if v:
+                    out[i] = decode_bits(v, HARDWARE_ERROR_BITS)
+        else:
+            for i, err in self.last_errors.items():
+                bits = decode_bits(err, P1_ERROR_BITS)
+                if bits:
+                    out[i] = bits
+        return out
+
+    def load_fraction(self, raw: int) -> float:
+        """A present current (XM) or load (MX/RX) as a fraction of the configured limit."""
+        return abs(raw) / max(1, self.force_limit_raw())

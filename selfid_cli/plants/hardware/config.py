@@ -1,0 +1,102 @@
+"""configs/model_o.yaml: the real hand's servos, camera and tag tracker, field by field.
+
+Units: servo positions as the lab's openhand_node does it -- a motor's travel is the calibrated
+range [min, max], fractions of the encoder's full range; an "amount" a in [0, 1] of that travel
+becomes goal = max_position * (min + a (max - min)), mirrored (1 - ...) for direction -1. One
+action unit is ``degrees_per_unit`` degrees of servo rotation (1 by default, as in the simulator).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+from selfid_cli.core.params import ParamError, param
+
+BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000)  # XM430 rates dynamixel-sdk accepts
+
+
+@dataclasses.dataclass(frozen=True)
+class MotorConfig:
+    id: int = param(help="Dynamixel ID", ge=0, le=252)
+    role: Literal["finger_right", "finger_left", "thumb", "abduction"] = param(help="which joint of the Model O")
+    control: int | None = param(help="control it follows: 0 the coupled fingers, 1 the thumb, null held fixed", ge=0, le=1)
+    direction: Literal[1, -1] = param(1, "1: a larger amount turns the horn the way that closes the finger; -1 mirrored")
+    min: float = param(0.0, "calibrated lower end of travel (open), fraction of the encoder range", ge=0, le=1)
+    max: float = param(0.7, "calibrated upper end of travel (closed), fraction of the encoder range", ge=0, le=1)
+    hold: float = param(0.0, "amount (0..1 of travel) held by a motor with control null (the abduction)", ge=0, le=1)
+
+    def __post_init__(self):
+        if not self.min < self.max:
+            raise ParamError("max", f"must be above min ({self.min})")
+
+
+@dataclasses.dataclass(frozen=True)
+class ServoConfig:
+    port: str = param("/dev/ttyUSB0", "serial port of the U2D2 (or any Dynamixel adapter)")
+    baud: int = param(57600, "baud rate set in every servo (factory: 57600)")
+    protocol: Literal[1.0, 2.0] = param(2.0, "2.0 for XM430, 1.0 for MX-28 / RX-28")
+    model: Literal["xm430", "mx28", "rx28"] = param("xm430", "servo family: its control table and limits")
+    motors: tuple[MotorConfig, ...] = param(default_factory=tuple, help="the motors, with their roles")
+    force_limit: float = param(0.4, "current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)
+    profile_velocity_rpm: float = param(30.0, "servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
+    degrees_per_unit: float = param(1.0, "one action unit is this many degrees of servo rotation", gt=0)
+    max_step_units: float = param(8.0, "largest increment of a control per step, action units (larger requests are clipped)", gt=0)
+    start: Literal["close", "present"] = param(
+        "close", "start grasp: 'close' moves to start_units while the user holds the object in place; 'present' keeps where the servos are")
+    start_units: tuple[float, float] = param((60.0, 60.0), "control targets of the start grasp, action units from the open end", ge=0)
+    close_time_s: float = param(3.0, "time given to the 'close' start grasp", ge=0)
+    settle_timeout_s: float = param(2.0, "a step ends when no servo reports moving, or after this long", gt=0)
+    poll_interval_s: float = param(0.01, "how often the moving flags are read while settling", gt=0)
+
+    def __post_init__(self):
+        if self.baud not in BAUD_RATES:
+            raise ParamError("baud", f"{self.baud} is not a Dynamixel baud rate ({', '.join(map(str, BAUD_RATES))})")
+        ids = [m.id for m in self.motors]
+        if len(set(ids)) != len(ids):
+            raise ParamError("motors", f"motor ids must be unique, got {ids}")
+        for c in (0, 1):
+            if not any(m.control == c for m in self.motors):
+                raise ParamError("motors", f"no motor follows control {c}")
+        if (self.model == "xm430") != (self.protocol == 2.0):
+            raise ParamError("protocol", f"{self.model} servos use Protocol {'2.0' if self.model == 'xm430' else '1.0'}")
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraConfig:
+    source: str = param("0", "camera index (0), device path (/dev/video0), video file, or a folder of images")
+    width: int = param(1024, "frame width requested from the camera, px", gt=0)
+    height: int = param(512, "frame height, px", gt=0)
+    fx: float = param(800.0, "focal length x, px (from calibration)", gt=0)
+    fy: float = param(800.0, "focal length y, px", gt=0)
+    cx: float = param(512.0, "principal point x, px")
+    cy: float = param(256.0, "principal point y, px")
+    distortion: tuple[float, ...] = param((0.0, 0.0, 0.0, 0.0, 0.0), "OpenCV distortion k1 k2 p1 p2 [k3]; frames are undistorted first")
+    warmup_frames: int = param(5, "frames dropped after opening (auto exposure)", ge=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrackerConfig:
+    family: str = param("tag36h11", "AprilTag family")
+    tag_id: int = param(0, "id of the tag on the object: its centre is the POM", ge=0)
+    tag_size_mm: float = param(30.0, "edge of the tag's black square, mm", gt=0)
+    frames_per_observation: int = param(5, "POM = mean over this many frames after each step", ge=1)
+    max_retry_frames: int = param(30, "frames to try before 'tag lost' stops the run", ge=1)
+    max_hamming: int = param(0, "bit errors accepted in a detection", ge=0)
+    min_decision_margin: float = param(20.0, "detections with a lower decision margin are ambiguous and ignored", ge=0)
+    quad_decimate: float = param(2.0, "pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)
+    threads: int = param(1, "detector threads", ge=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class HardwareConfig:
+    servos: ServoConfig = param(default_factory=ServoConfig, help="Dynamixel bus and motors")
+    camera: CameraConfig = param(default_factory=CameraConfig, help="the top camera")
+    tracker: TrackerConfig = param(default_factory=TrackerConfig, help="the AprilTag POM tracker")
+
+
+def load_hardware_config(name_or_path: str) -> HardwareConfig:
+    from selfid_cli.resources import resolve
+    from selfid_cli.typedyaml import build, load_yaml
+    path = resolve("configs", name_or_path)
+    return build(HardwareConfig, load_yaml(path))

@@ -1,0 +1,95 @@
+"""The POM tracker: the AprilTag's centre in the camera frame, in mm (pupil-apriltags).
+
+No hand-eye calibration: the POM is where the camera sees the tag (Sec. VI of the paper), the
+tag's translation from pupil-apriltags' pose, averaged over a few fresh frames after each step.
+A frame without exactly one good detection of the POM tag (right id, hamming <= max,
+decision margin >= min) does not count; after ``max_retry_frames`` such frames the run stops
+with "tag lost" -- a control is never executed without a fresh observation.
+
+One detector per process (pupil-apriltags can crash at exit when several are destroyed, see
+shared/reference/NOTES.md): ``detector()`` creates it once and keeps it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from selfid_cli.plants.base import PlantFault
+from selfid_cli.plants.hardware.camera import FrameSource
+from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig
+
+_DETECTORS: dict = {}
+
+
+def detector(cfg: TrackerConfig):
+    """The process's detector for this family and settings (created once, never destroyed)."""
+    key = (cfg.family, cfg.threads, cfg.quad_decimate)
+    if key not in _DETECTORS:
+        try:
+            from pupil_apriltags import Detector
+        except ImportError:  # pragma: no cover - a dependency
+            from selfid_cli.errors import UserError
+            raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
+        _DETECTORS[key] = Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate,
+                                   refine_edges=1)
+    return _DETECTORS[key]
+
+
+@dataclasses.dataclass(frozen=True)
+class TagSighting:
+    """One detection: centre and corners in px, translation (mm) and rotation in the camera frame."""
+
+    center_px: np.ndarray
+    corners_px: np.ndarray
+    position_mm: np.ndarray
+    rotation: np.ndarray
+    decision_margin: float
+    hamming: int
+
+
+class TagTracker:
+    def __init__(self, cfg: TrackerConfig, cam: CameraConfig, source: FrameSource):
+        self.cfg = cfg
+        self.cam = cam
+        self.source = source
+        self.K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
+        self.dist = np.asarray(cam.distortion, dtype=float)
+        self._undistort = bool(np.any(self.dist != 0))
+        self.detector = detector(cfg)
+
+    def sight(self, frame: np.ndarray) -> TagSighting | None:
+        """The POM tag in one frame, or None if it is absent or ambiguous."""
+        if self._undistort:
+            import cv2
+            frame = cv2.undistort(frame, self.K, self.dist)
+        # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
+        # principal point in its convention, and report centres and corners in OpenCV's
+        dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
+                                    camera_params=(self.cam.fx, self.cam.fy, self.cam.cx + 0.5, self.cam.cy + 0.5),
+                                    tag_size=self.cfg.tag_size_mm / 1000.0)
+        mine = [d for d in dets if d.tag_id == self.cfg.tag_id and d.hamming <= self.cfg.max_hamming
+                and d.decision_margin >= self.cfg.min_decision_margin]
+        if len(mine) != 1:
+            return None  # absent, or two tags with the POM's id: ambiguous
+        d = mine[0]
+        return TagSighting(center_px=np.asarray(d.center, dtype=float) - 0.5,
+                           corners_px=np.asarray(d.corners, dtype=float) - 0.5,
+                           position_mm=np.asarray(d.pose_t, dtype=float).ravel() * 1000.0,
+                           rotation=np.asarray(d.pose_R, dtype=float), decision_margin=float(d.decision_margin),
+                           hamming=int(d.hamming))
+
+    def pom(self) -> np.ndarray:
+        """The POM (3,), mm, camera frame: mean over ``frames_per_observation`` fresh sightings."""
+        got: list[np.ndarray] = []
+        tried = 0
+        while len(got) < self.cfg.frames_per_observation:
+            if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
+                raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
+                                 f"{tried} frames from {self.source.description}")
+            tried += 1
+            s = self.sight(self.source.read())
+            if s is not None:
+                got.append(s.position_mm)
+        return np.mean(got, axis=0)
