@@ -97,6 +97,7 @@ def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str
     plant_seed, alg_seed = np.random.SeedSequence([seed, run["id"]]).spawn(2)
     runner = None
     status = "failed"
+    setup_error = ""
     t_start = time.perf_counter()
     try:
         log.run_info(command, cfg.algorithm.variant, seed, {**info, "object": obj_name, "backend": cfg.backend,
@@ -105,6 +106,11 @@ def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str
         sink = _Sink(log, progress)
         try:
             plant = make_plant(cfg, obj_name, plant_seed)
+        except UserError as exc:  # the hardware is not set up as configured: record why, then report
+            status = "failed"
+            log(EventRecord(0, "trace_failed", f"setup: {exc}", {"status": "failed"}))
+            setup_error = str(exc)
+            raise
         except PlantFault as exc:
             log(EventRecord(0, "trace_failed", f"grasp_lost: {exc}", {"status": "grasp_lost"}))
             metrics = {"status": "grasp_lost", "reason": str(exc)}
@@ -128,6 +134,8 @@ def _run(session: Session, cfg: configmod.RunConfig, command: str, obj_name: str
     finally:
         metrics = runner.state.summary() if runner is not None else {"status": status}
         metrics["status"] = status
+        if runner is None and setup_error:
+            metrics["reason"] = setup_error
         metrics["wall_time_s"] = time.perf_counter() - t_start
         if runner is not None:
             metrics["dataset_points"] = len(runner.dataset)

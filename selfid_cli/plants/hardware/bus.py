@@ -44,6 +44,7 @@ class DynamixelBus:
         self.ph = None
         self.models: dict[int, int] = {}
         self.last_errors: dict[int, int] = {}
+        self.retries = 0
 
     # -- connection -------------------------------------------------------------------------
     def open(self) -> None:
@@ -78,10 +79,10 @@ class DynamixelBus:
             raise PlantFault(f"servo {dxl_id}: {what} failed: {self.ph.getTxRxResult(comm)}")
         if error:
             self.last_errors[dxl_id] = error
-            if self.cfg.protocol == 2.0 and error & 0x80:
-                return  # Alert: a hardware error is set; read_hardware_errors reports it
-            if error & 0x7F:
-                raise PlantFault(f"servo {dxl_id}: {what}: {self.ph.getRxPacketError(error)}")
+            code = error & 0x7F if self.cfg.protocol == 2.0 else error
+            # Protocol 2.0: bit 7 (Alert) only says a hardware error is set; hardware_errors() reads it
+            if code:
+                raise PlantFault(f"servo {dxl_id}: {what}: {self.ph.getRxPacketError(code)}")
 
     def ping(self) -> tuple[dict[int, int], list[int]]:
         """Ping every configured id: ({id: model number}, [ids that did not answer])."""
@@ -120,9 +121,14 @@ class DynamixelBus:
         self._result(f"write {name}", dxl_id, comm, error)
 
     def read(self, dxl_id: int, name: str, signed: bool = False) -> int:
+        sdk = _sdk()
         addr, size = self.table.reg(name)
         fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
-        value, comm, error = fn(self.port, dxl_id, addr)
+        for attempt in range(self.READ_ATTEMPTS):
+            value, comm, error = fn(self.port, dxl_id, addr)
+            if comm == sdk.COMM_SUCCESS or attempt == self.READ_ATTEMPTS - 1:
+                break
+            self.retries += 1
         self._result(f"read {name}", dxl_id, comm, error)
         if signed and value >= 1 << (8 * size - 1):
             value -= 1 << (8 * size)
@@ -198,8 +204,20 @@ class DynamixelBus:
         if comm != sdk.COMM_SUCCESS:
             raise PlantFault(f"sync write of goal positions failed: {self.ph.getTxRxResult(comm)}")
 
+    READ_ATTEMPTS = 3  # a status packet lost on the bus is read again (reads are idempotent)
+
     def read_state(self) -> dict[int, tuple[int, int, bool]]:
         """{id: (present position ticks, load (signed raw current or load), moving)}."""
+        for attempt in range(self.READ_ATTEMPTS):
+            try:
+                return self._read_state()
+            except PlantFault:
+                if attempt == self.READ_ATTEMPTS - 1:
+                    raise
+                self.retries += 1
+        raise AssertionError("unreachable")
+
+    def _read_state(self) -> dict[int, tuple[int, int, bool]]:
         sdk = _sdk()
         out = {}
         if self.table.protocol == 2.0:

@@ -38,7 +38,7 @@ XM430 = ControlTable(
         "model_number": (0, 2), "firmware_version": (6, 1), "id": (7, 1), "baud_rate": (8, 1),
         "operating_mode": (11, 1), "current_limit": (38, 2), "max_position_limit": (48, 4),
         "min_position_limit": (52, 4), "torque_enable": (64, 1), "hardware_error_status": (70, 1),
-        "goal_current": (102, 2), "profile_velocity": (112, 4), "goal_position": (116, 4), "moving": (122, 1),
+        "goal_pwm": (100, 2), "goal_current": (102, 2), "profile_velocity": (112, 4), "goal_position": (116, 4), "moving": (122, 1),
         "present_current": (126, 2), "present_velocity": (128, 4), "present_position": (132, 4),
         "present_input_voltage": (144, 2), "present_temperature": (146, 1),
     },

@@ -20,7 +20,6 @@ import os
 import select
 import struct
 import termios
-import threading
 import time
 import tty
 
@@ -131,6 +130,7 @@ class EmulatedServo:
 
     def read(self, addr: int, length: int) -> bytes:
         self.table[XM430.reg("hardware_error_status")[0]] = self.hardware_error
+        self._w(XM430.reg("model_number"), self.model_number)
         return bytes(self.table[addr:addr + length])
 
     def write(self, addr: int, data: bytes) -> int:
@@ -185,19 +185,83 @@ class EmulatedServo:
         self._sync_present(velocity, self.current_mA(self.position))
 
 
+_SLOTS = 6  # per servo in shared memory: position, torque, hardware error, model number, set-position value, flag
+
+
+class ServoView:
+    """The test's view of one emulated servo, across the process boundary (shared memory)."""
+
+    def __init__(self, shared, index: int):
+        self._a = shared
+        self._i = index * _SLOTS
+
+    @property
+    def position(self) -> float:
+        return self._a[self._i]
+
+    @position.setter
+    def position(self, value: float) -> None:
+        with self._a.get_lock():
+            self._a[self._i + 4] = value
+            self._a[self._i + 5] = 1.0
+
+    @property
+    def torque(self) -> bool:
+        return self._a[self._i + 1] == 1.0
+
+    @property
+    def hardware_error(self) -> int:
+        return int(self._a[self._i + 2])
+
+    @hardware_error.setter
+    def hardware_error(self, value: int) -> None:
+        self._a[self._i + 2] = float(value)
+
+    @property
+    def model_number(self) -> int:
+        return int(self._a[self._i + 3])
+
+    @model_number.setter
+    def model_number(self, value: int) -> None:
+        self._a[self._i + 3] = float(value)
+
+
 class Protocol2Emulator:
-    """Emulated servos behind a pseudo-terminal; ``port`` is the name to give dynamixel-sdk."""
+    """Emulated servos behind a pseudo-terminal; ``port`` is the name to give dynamixel-sdk.
+
+    The servos run in a child process, so that nothing the test process does (a garbage
+    collection, heavy numpy work) can delay a status packet past dynamixel-sdk's timeout, as a
+    real servo would never be delayed. ``servos[id]`` reads and sets their state through shared
+    memory; ``log`` holds the packets received ("rx") and sent ("tx").
+    """
 
     def __init__(self, servos: list[EmulatedServo], baud: int = 57600, check_baud: bool = True):
-        self.servos = {s.id: s for s in servos}
+        import multiprocessing as mp
+        self._ctx = mp.get_context("fork")
+        self._initial = servos
         self.baud = baud
         self.check_baud = check_baud
-        self.log: list[tuple[str, bytes]] = []  # ("rx"|"tx", bytes), for tests
-        self._master = self._slave = -1
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
-        self.lock = threading.Lock()
+        self._shared = self._ctx.Array("d", _SLOTS * len(servos))
+        self._order = [s.id for s in servos]
+        self.servos = {s.id: ServoView(self._shared, k) for k, s in enumerate(servos)}
+        for k, s in enumerate(servos):
+            self._shared[k * _SLOTS] = s.position
+            self._shared[k * _SLOTS + 3] = s.model_number
+        self._log_q = self._ctx.Queue()
+        self._log: list[tuple[str, bytes]] = []
+        self._stop = self._ctx.Event()
+        self._proc = None
+        self.lock = self._shared.get_lock()
         self.port = ""
+
+    @property
+    def log(self) -> list[tuple[str, bytes]]:
+        import queue
+        while True:
+            try:
+                self._log.append(self._log_q.get(timeout=0.05))
+            except queue.Empty:
+                return self._log
 
     def __enter__(self) -> "Protocol2Emulator":
         self.start()
@@ -207,91 +271,128 @@ class Protocol2Emulator:
         self.stop()
 
     def start(self) -> None:
-        self._master, self._slave = os.openpty()
-        tty.setraw(self._master)
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
+        master, slave = os.openpty()
+        tty.setraw(master)
+        tty.setraw(slave)
+        self.port = os.ttyname(slave)
         self._stop.clear()
-        self._thread = threading.Thread(target=self._serve, name="dxl-emulator", daemon=True)
-        self._thread.start()
+        self._proc = self._ctx.Process(target=_serve, name="dxl-emulator", daemon=True,
+                                       args=(master, slave, self._initial, self._shared, self._order, self.baud,
+                                             self.check_baud, self._stop, self._log_q))
+        self._proc.start()
+        self._master, self._slave = master, slave
 
     def stop(self) -> None:
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
+        if self._proc is not None:
+            self._proc.join(timeout=3)
+            if self._proc.is_alive():
+                self._proc.kill()
+            self._proc = None
         for fd in (self._master, self._slave):
             try:
                 os.close(fd)
             except OSError:
                 pass
 
-    def _baud_ok(self) -> bool:
+
+def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q) -> None:
+    """The emulator process: answer packets on ``master``, move the servos, mirror their state."""
+    bus = _Bus({s.id: s for s in servos}, master, slave, baud, check_baud, log_q, shared, order)
+    buf = bytearray()
+    last = time.monotonic()
+    while not stop.is_set():
+        r, _, _ = select.select([master], [], [], 0.002)
+        now = time.monotonic()
+        bus.exchange(now - last)
+        last = now
+        if not r:
+            continue
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            return
+        buf.extend(chunk)
+        while True:
+            start = buf.find(HEADER)
+            if start < 0:
+                del buf[:-3]
+                break
+            del buf[:start]
+            if len(buf) < 7:
+                break
+            total = 7 + (buf[5] | (buf[6] << 8))
+            if len(buf) < total:
+                break
+            pkt = bytes(buf[:total])
+            del buf[:total]
+            log_q.put(("rx", pkt))
+            if bus.baud_ok():
+                bus.handle(pkt)
+
+
+class _Bus:
+    """The servos on one line: packet handling (inside the emulator process)."""
+
+    def __init__(self, servos: dict, master: int, slave: int, baud: int, check_baud: bool, log_q, shared, order):
+        self.servos = servos
+        self.master = master
+        self.slave = slave
+        self.baud = baud
+        self.check_baud = check_baud
+        self.log_q = log_q
+        self.shared = shared
+        self.order = order
+
+    def exchange(self, dt: float) -> None:
+        """Take the test's settings from shared memory, move the servos by dt, publish their state."""
+        shared = self.shared
+        with shared.get_lock():
+            for k, sid in enumerate(self.order):
+                s = self.servos[sid]
+                base = k * _SLOTS
+                if shared[base + 5] == 1.0:
+                    s.position = shared[base + 4]
+                    shared[base + 5] = 0.0
+                s.hardware_error = int(shared[base + 2])
+                s.model_number = int(shared[base + 3])
+                if dt > 0:
+                    s.advance(dt)
+                shared[base] = s.position
+                shared[base + 1] = 1.0 if s.torque else 0.0
+
+    def baud_ok(self) -> bool:
         if not self.check_baud:
             return True
         try:
-            speed = termios.tcgetattr(self._slave)[5]
+            speed = termios.tcgetattr(self.slave)[5]
         except termios.error:
             return True
         return _TERMIOS_SPEED.get(speed, None) == self.baud
 
-    def _serve(self) -> None:
-        buf = bytearray()
-        last = time.monotonic()
-        while not self._stop.is_set():
-            r, _, _ = select.select([self._master], [], [], 0.002)
-            now = time.monotonic()
-            with self.lock:
-                for s in self.servos.values():
-                    s.advance(now - last)
-            last = now
-            if not r:
-                continue
-            try:
-                chunk = os.read(self._master, 4096)
-            except OSError:
-                return
-            buf.extend(chunk)
-            while True:
-                start = buf.find(HEADER)
-                if start < 0:
-                    del buf[:-3]
-                    break
-                del buf[:start]
-                if len(buf) < 7:
-                    break
-                length = buf[5] | (buf[6] << 8)
-                total = 7 + length
-                if len(buf) < total:
-                    break
-                pkt = bytes(buf[:total])
-                del buf[:total]
-                self.log.append(("rx", pkt))
-                if self._baud_ok():
-                    with self.lock:
-                        self._handle(pkt)
+    def send(self, data: bytes) -> None:
+        self.log_q.put(("tx", data))
+        os.write(self.master, data)
 
-    def _send(self, data: bytes) -> None:
-        self.log.append(("tx", data))
-        os.write(self._master, data)
-
-    def _status(self, servo: EmulatedServo, error: int, params: bytes = b"") -> None:
+    def status(self, servo: EmulatedServo, error: int, params: bytes = b"") -> None:
         alert = ALERT if servo.hardware_error else 0
-        self._send(packet(servo.id, INST_STATUS, bytes([error | alert]) + params))
+        self.exchange(0.0)  # what the test reads is up to date before the answer arrives
+        self.send(packet(servo.id, INST_STATUS, bytes([error | alert]) + params))
 
-    def _handle(self, pkt: bytes) -> None:
+    def handle(self, pkt: bytes) -> None:
         sid = pkt[4]
         crc_ok = crc16(pkt[:-2]) == struct.unpack("<H", pkt[-2:])[0]
         body = unstuff(pkt[7:-2])
         servo = self.servos.get(sid)
         if not crc_ok:
             if servo is not None:
-                self._status(servo, ERR_CRC)
+                self.status(servo, ERR_CRC)
             return
         inst, params = body[0], body[1:]
         if inst == INST_PING:
             targets = [servo] if servo else (list(self.servos.values()) if sid == BROADCAST else [])
             for s in targets:
-                self._status(s, 0, struct.pack("<HB", s.model_number, s.table[6]))
+                self.status(s, 0, struct.pack("<HB", s.model_number, s.table[6]))
             return
         if inst == INST_SYNC_WRITE and sid == BROADCAST:
             if len(params) < 4:
@@ -312,27 +413,27 @@ class Protocol2Emulator:
             for i in params[4:]:
                 s = self.servos.get(i)
                 if s is not None:
-                    self._status(s, 0, s.read(addr, size))
+                    self.status(s, 0, s.read(addr, size))
             return
         if servo is None:
             return  # not addressed to us: silence, as on a real bus
         if inst == INST_READ:
             if len(params) != 4:
-                self._status(servo, ERR_LENGTH)
+                self.status(servo, ERR_LENGTH)
                 return
             addr, size = struct.unpack("<HH", params)
             if addr + size > len(servo.table):
-                self._status(servo, ERR_ACCESS)
+                self.status(servo, ERR_ACCESS)
                 return
-            self._status(servo, 0, servo.read(addr, size))
+            self.status(servo, 0, servo.read(addr, size))
         elif inst == INST_WRITE:
             if len(params) < 3:
-                self._status(servo, ERR_LENGTH)
+                self.status(servo, ERR_LENGTH)
                 return
             addr = struct.unpack("<H", params[:2])[0]
-            self._status(servo, servo.write(addr, params[2:]))
+            self.status(servo, servo.write(addr, params[2:]))
         else:
-            self._status(servo, ERR_INSTRUCTION)
+            self.status(servo, ERR_INSTRUCTION)
 
 
 def main() -> None:  # pragma: no cover - a manual tool
@@ -342,7 +443,7 @@ def main() -> None:  # pragma: no cover - a manual tool
     ap.add_argument("--baud", type=int, default=57600)
     ap.add_argument("--seconds", type=float, default=3600)
     args = ap.parse_args()
-    servos = [EmulatedServo(int(i), position=float(900 + 300 * k), contact_at=float(1300 + 300 * k))
+    servos = [EmulatedServo(int(i), position=float(900 + 300 * k), contact_at=float(1700 + 300 * k))
               for k, i in enumerate(args.ids.split(","))]
     with Protocol2Emulator(servos, baud=args.baud) as emu:
         print(emu.port, flush=True)

@@ -82,3 +82,35 @@ def rotation(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.ndar
     Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
     return Rz @ Ry @ Rx
+
+
+def main() -> None:  # pragma: no cover - a manual tool
+    """Write a folder of frames of one tag (for `camera.source: FOLDER` without a camera)."""
+    import argparse
+    from pathlib import Path
+
+    import cv2
+
+    ap = argparse.ArgumentParser(description="Render frames of a tag36h11 at 0.3 m for trying the tracker.")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--count", type=int, default=30)
+    ap.add_argument("--tag-id", type=int, default=0)
+    ap.add_argument("--size-mm", type=float, default=30.0)
+    ap.add_argument("--width", type=int, default=1024)
+    ap.add_argument("--height", type=int, default=512)
+    ap.add_argument("--fx", type=float, default=800.0)
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    K = np.array([[args.fx, 0, args.width / 2], [0, args.fx, args.height / 2], [0, 0, 1.0]])
+    rng = np.random.default_rng(0)
+    for i in range(args.count):
+        t = np.array([0.004 * np.sin(i / 5), 0.003 * np.cos(i / 7), 0.3])
+        img = render(args.tag_id, args.size_mm / 1000, K, rotation(0.05, -0.04, 0.1 + 0.01 * i), t,
+                     args.width, args.height, noise_std=1.5, rng=rng)
+        cv2.imwrite(str(out / f"frame{i:04d}.png"), img)
+    print(out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,306 @@
+"""The hardware backend against a byte-level Protocol 2.0 emulator (through the real
+dynamixel-sdk) and synthetic camera frames of real tag36h11 images."""
+
+import dataclasses
+import struct
+import time
+
+import numpy as np
+import pytest
+
+from hwfakes import SyntheticCamera, hand_servos, hw_yaml
+from selfid_cli.errors import UserError
+from selfid_cli.plants.base import PlantFault
+from selfid_cli.plants.hardware import tagrender
+from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
+from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config
+from selfid_cli.plants.hardware.emulator import (ERR_ACCESS, ERR_CRC, ERR_LENGTH, EmulatedServo, Protocol2Emulator,
+                                                 crc16, packet, stuff, unstuff)
+from selfid_cli.plants.hardware.plant import HardwarePlant
+from selfid_cli.plants.hardware.tracker import TagTracker
+
+dxl = pytest.importorskip("dynamixel_sdk")
+
+
+@pytest.fixture
+def emu():
+    with Protocol2Emulator(hand_servos()) as e:
+        yield e
+
+
+@pytest.fixture
+def hwcfg(tmp_path, emu):
+    f = tmp_path / "hw.yaml"
+    f.write_text(hw_yaml(emu.port))
+    return load_hardware_config(str(f))
+
+
+def _sdk(port, baud=57600):
+    ph_port = dxl.PortHandler(port)
+    assert ph_port.openPort() and ph_port.setBaudRate(baud)
+    return ph_port, dxl.PacketHandler(2.0)
+
+
+# -- the emulator, byte level, through dynamixel-sdk --------------------------------------------
+def test_crc_and_stuffing_helpers():
+    # the example packet of the ROBOTIS e-manual: ping ID 1 -> FF FF FD 00 01 03 00 01 19 4E
+    assert packet(1, 0x01, b"") == bytes.fromhex("fffffd00010300011 94e".replace(" ", ""))
+    assert crc16(bytes.fromhex("fffffd0001030001")) == 0x4E19
+    assert stuff(b"\x01\xff\xff\xfd\x02") == b"\x01\xff\xff\xfd\xfd\x02"
+    assert unstuff(stuff(b"\xff\xff\xfd\xfd\xff\xff\xfd")) == b"\xff\xff\xfd\xfd\xff\xff\xfd"
+
+
+def test_ping_read_write_through_the_sdk(emu):
+    port, ph = _sdk(emu.port)
+    model, comm, err = ph.ping(port, 3)
+    assert (model, comm, err) == (1030, dxl.COMM_SUCCESS, 0)
+    _, comm, _ = ph.ping(port, 9)  # no such servo: silence, then a timeout
+    assert comm == dxl.COMM_RX_TIMEOUT
+    assert ph.write4ByteTxRx(port, 1, 112, 123) == (dxl.COMM_SUCCESS, 0)
+    assert ph.read4ByteTxRx(port, 1, 112) == (123, dxl.COMM_SUCCESS, 0)
+    assert ph.read2ByteTxRx(port, 1, 0) == (1030, dxl.COMM_SUCCESS, 0)
+    port.closePort()
+
+
+def test_status_packets_are_stuffed_and_the_sdk_unstuffs_them(emu):
+    emu.servos[2].position = float(0x00FDFFFF)  # present position bytes FF FF FD 00 need stuffing
+    time.sleep(0.05)
+    port, ph = _sdk(emu.port)
+    value, comm, err = ph.read4ByteTxRx(port, 2, 132)
+    assert comm == dxl.COMM_SUCCESS and value == 0x00FDFFFF
+    assert any(d == "tx" and b"\xff\xff\xfd\xfd" in pkt[7:] for d, pkt in emu.log)
+    port.closePort()
+
+
+def test_sdk_41_sends_unstuffed_payloads_which_the_servo_misreads(emu):
+    # NOTES.md: a 4-byte write whose payload is FF FF FD FD reaches the servo unstuffed and
+    # loses a byte: a data length error (here Goal PWM -1 with Goal Current -515)
+    port, ph = _sdk(emu.port)
+    value = struct.unpack("<I", b"\xff\xff\xfd\xfd")[0]
+    comm, err = ph.write4ByteTxRx(port, 1, 100, value)
+    assert comm == dxl.COMM_SUCCESS and err & 0x7F == ERR_LENGTH
+    port.closePort()
+
+
+def test_crc_error_eeprom_refused_with_torque_on_and_alert_bit(emu):
+    port, ph = _sdk(emu.port)
+    bad = bytearray(packet(1, 0x02, struct.pack("<HH", 132, 4)))
+    bad[-1] ^= 0xFF
+    port.writePort(list(bad))
+    time.sleep(0.05)
+    reply = bytes(port.readPort(64))
+    assert reply[8] & 0x7F == ERR_CRC
+    assert ph.write1ByteTxRx(port, 1, 64, 1) == (dxl.COMM_SUCCESS, 0)  # torque on
+    comm, err = ph.write1ByteTxRx(port, 1, 11, 3)  # operating mode is EEPROM
+    assert err & 0x7F == ERR_ACCESS
+    emu.servos[1].hardware_error = 1 << 5  # overload
+    value, comm, err = ph.read1ByteTxRx(port, 1, 70)
+    assert err & 0x80 and value == 1 << 5
+    port.closePort()
+
+
+def test_sync_write_and_sync_read(emu):
+    port, ph = _sdk(emu.port)
+    for i in (1, 2):
+        ph.write1ByteTxRx(port, i, 64, 1)
+    sw = dxl.GroupSyncWrite(port, ph, 116, 4)
+    sw.addParam(1, list(struct.pack("<i", 1300)))
+    sw.addParam(2, list(struct.pack("<i", 1000)))
+    assert sw.txPacket() == dxl.COMM_SUCCESS
+    time.sleep(0.3)
+    sr = dxl.GroupSyncRead(port, ph, 132, 4)
+    sr.addParam(1)
+    sr.addParam(2)
+    assert sr.txRxPacket() == dxl.COMM_SUCCESS
+    assert sr.getData(1, 132, 4) == 1300 and sr.getData(2, 132, 4) == 1000
+    port.closePort()
+
+
+# -- the bus: setup errors are one clear line ---------------------------------------------------
+def test_wrong_baud_missing_id_wrong_model_no_port(hwcfg, emu):
+    with pytest.raises(HardwareSetupError, match="no servo answered .* at 1000000 baud"):
+        b = DynamixelBus(dataclasses.replace(hwcfg.servos, baud=1000000))
+        b.open()
+        try:
+            b.check()
+        finally:
+            b.close_port()
+    motors = hwcfg.servos.motors + (dataclasses.replace(hwcfg.servos.motors[0], id=7),)
+    b = DynamixelBus(dataclasses.replace(hwcfg.servos, motors=motors))
+    b.open()
+    with pytest.raises(HardwareSetupError, match="servo id 7 did not answer"):
+        b.check()
+    b.close_port()
+    emu.servos[3].model_number = 1200
+    b = DynamixelBus(hwcfg.servos)
+    b.open()
+    with pytest.raises(HardwareSetupError, match="servo id 3 is model number 1200"):
+        b.check()
+    b.close_port()
+    with pytest.raises(HardwareSetupError, match="cannot open the servo port /dev/nonexistent"):
+        DynamixelBus(dataclasses.replace(hwcfg.servos, port="/dev/nonexistent")).open()
+
+
+# -- the plant --------------------------------------------------------------------------------
+def test_plant_clips_goals_and_steps_and_releases_torque(hwcfg, emu):
+    cam = SyntheticCamera(emu)
+    with HardwarePlant(hwcfg, source=cam) as plant:
+        assert all(emu.servos[i].torque for i in (0, 1, 2, 3))
+        assert np.allclose(plant.status().targets, [40.0, 40.0])
+        obs = plant.execute(np.array([50.0, -2.0]))  # more than max_step_units
+        assert obs.clipped and np.allclose(obs.applied, [6.0, -2.0])
+        lo, hi = plant.bounds()
+        for _ in range(3):
+            plant.execute(np.array([-6.0, 6.0]))
+        # a goal is never outside a motor's calibrated travel
+        goals = plant.goals_for(np.array([1e6, -1e6]))
+        for m in hwcfg.servos.motors:
+            a, b = plant._limits(m)
+            assert a <= goals[m.id] <= b
+        assert plant.status().load_units == "fraction"
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
+    cam = SyntheticCamera(emu)
+    with pytest.raises(PlantFault, match="servo 3: overload"):
+        with HardwarePlant(hwcfg, source=cam) as plant:
+            plant.execute(np.array([1.0, 1.0]))
+            emu.servos[3].hardware_error = 1 << 5
+            plant.execute(np.array([1.0, 1.0]))
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+def test_lost_tag_stops_and_releases(hwcfg, emu):
+    cam = SyntheticCamera(emu)
+    with pytest.raises(PlantFault, match="tag lost"):
+        with HardwarePlant(hwcfg, source=cam) as plant:
+            cam.visible = False
+            plant.execute(np.array([1.0, 0.0]))
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+# -- the camera and tracker -------------------------------------------------------------------
+CAM = CameraConfig(width=1024, height=512, fx=800.0, fy=800.0, cx=512.0, cy=256.0)
+K = np.array([[CAM.fx, 0, CAM.cx], [0, CAM.fy, CAM.cy], [0, 0, 1.0]])
+
+
+class Frames:
+    description = "frames"
+
+    def __init__(self, frames):
+        self.frames = list(frames)
+
+    def read(self):
+        if not self.frames:
+            raise PlantFault("no more frames")
+        return self.frames.pop(0)
+
+    def close(self):
+        pass
+
+
+def test_tag_centre_within_half_a_pixel_and_pom_within_half_a_mm_at_30_cm():
+    rng = np.random.default_rng(0)
+    trk = TagTracker(TrackerConfig(tag_id=5, tag_size_mm=30.0), CAM, None)
+    worst_px, worst_mm = 0.0, 0.0
+    for _ in range(12):
+        R = tagrender.rotation(*rng.uniform(-0.3, 0.3, 2), rng.uniform(-np.pi, np.pi))
+        t = np.r_[rng.uniform(-0.06, 0.06, 2), 0.3]
+        frame = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height, noise_std=1.5, blur_px=0.5, rng=rng)
+        s = trk.sight(frame)
+        assert s is not None
+        centre = tagrender.project(K, R, t, np.zeros((1, 3)))[0]
+        worst_px = max(worst_px, float(np.linalg.norm(s.center_px - centre)))
+        worst_mm = max(worst_mm, float(np.linalg.norm(s.position_mm - t * 1000)))
+    assert worst_px <= 0.5, worst_px
+    assert worst_mm <= 0.5, worst_mm
+
+
+def test_tag_lost_and_ambiguous_tags():
+    R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
+    good = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height)
+    blank = np.full_like(good, 170)
+    cfg = TrackerConfig(tag_id=5, tag_size_mm=30.0, frames_per_observation=2, max_retry_frames=3)
+    trk = TagTracker(cfg, CAM, Frames([blank, good, blank, good]))
+    assert np.allclose(trk.pom(), t * 1000, atol=1.0)  # retries through frames without the tag
+    trk = TagTracker(cfg, CAM, Frames([blank] * 10))
+    with pytest.raises(PlantFault, match="tag lost: tag 5"):
+        trk.pom()
+    # two tags with the POM's id in one frame: ambiguous, ignored
+    twin = np.minimum(good, tagrender.render(5, 0.03, K, R, np.array([0.08, 0.0, 0.3]), CAM.width, CAM.height))
+    assert trk.sight(twin) is None
+    other = tagrender.render(7, 0.03, K, R, t, CAM.width, CAM.height)
+    assert trk.sight(other) is None
+
+
+def test_opencv_tags_are_the_official_ones_turned_180_degrees():
+    import cv2
+    d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+    raw = cv2.aruco.generateImageMarker(d, 5, 160, borderBits=1)
+    assert np.array_equal(tagrender.tag_image(5), np.rot90(raw, 2))
+    R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
+    trk = TagTracker(TrackerConfig(tag_id=5, tag_size_mm=30.0), CAM, None)
+    s = trk.sight(tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height))
+    assert s is not None and abs(s.rotation[0, 0] - 1.0) < 0.01  # the pose is not flipped
+
+
+def test_bad_hardware_config_is_one_line(tmp_path):
+    f = tmp_path / "hw.yaml"
+    f.write_text("servos:\n  baud: 12345\n")
+    with pytest.raises(UserError, match=r"hw.yaml:2: servos.baud: 12345 is not a Dynamixel baud rate"):
+        load_hardware_config(str(f))
+
+
+# -- end to end: `selfid explore --backend hardware` over emulated servos and a synthetic camera --
+def _run_cli(capsys, *args):
+    from selfid_cli.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+@pytest.fixture
+def hw_session(tmp_path, emu, monkeypatch):
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hw_yaml(emu.port))
+    run = tmp_path / "run.yaml"
+    run.write_text(f"backend: hardware\nhardware: {hw}\n")
+    cam = SyntheticCamera(emu)
+    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
+    return run, cam
+
+
+def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, capsys):
+    run, cam = hw_session
+    code, out, err = _run_cli(capsys, "explore", "--session", str(tmp_path / "s"), "--initial", "6",
+                              "--config", str(run), "-q")
+    assert code == 0, out + err
+    assert "backend hardware" in out and "6 exploratory" in out
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))  # released at the end
+    from selfid_cli.mcaplog import read_log
+    from selfid_cli.session import Session
+    s = Session.open(tmp_path / "s")
+    data = read_log(s.path / s.manifest["runs"][-1]["log"])
+    assert len(data["control"]) == 6 and len(data["observation"]) == 7
+    assert all(o["z_true_mm"] is None for o in data["observation"])  # no ground truth on hardware
+    d = s.load_dataset()
+    assert len(d) == 6 and np.all(np.abs(d.dZ[:, :2]).max(axis=0) > 0.05)  # the tag moved with the servos
+    assert cam.frames > 7
+
+
+def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu, hw_session, capsys):
+    run, cam = hw_session
+    real_read = cam.read
+
+    def read_and_fail():
+        if cam.frames == 9:
+            emu.servos[1].hardware_error = 1 << 2  # overheating, in the middle of the exploration
+        return real_read()
+    cam.read = read_and_fail
+    code, out, err = _run_cli(capsys, "explore", "--session", str(tmp_path / "s"), "--initial", "8",
+                              "--config", str(run), "-q")
+    assert code == 1
+    assert "status    fault" in out and "servo 1: overheating" in out
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
