@@ -32,6 +32,7 @@ BLUE = (0.28235, 0.52157, 0.92941)     # the paper's mycolor1
 GREEN = (0.23529, 0.72941, 0.32941)    # mycolor2
 PAPER_INITIAL = {10: 0.82, 15: 0.73, 20: 0.52, 25: 0.55, 30: 0.53}          # mean error, mm (Fig. 9)
 PAPER_INITIAL_ADAPT = {10: 15, 15: 9, 20: 0, 25: 0, 30: 0}                 # median adapting actions
+OBJECT_ORDER = ["pill_bottle", "mustard_bottle", "apple", "orange_cube", "toy_airplane"]  # objects #1-#5
 PAPER_SIGMA = {0.02: 12.0, 0.03: 3.0, 0.05: 1.5, 0.1: 3.75, 0.2: 3.0, 0.3: 0.75}  # mean adapting (Fig. 10)
 
 
@@ -310,7 +311,7 @@ def fig_overlays(runs: list[Run], out: Path) -> list[Path]:
         key = (r.object, r.trajectory, "transfer" if r.command == "transfer" else "trace")
         by_variant[r.variant].setdefault(key, r)   # one run per cell: the lowest seed, 20 actions first
     for variant, cells in sorted(by_variant.items()):
-        objects = sorted({k[0] for k in cells})
+        objects = sorted({k[0] for k in cells}, key=_object_key)
         trajs = sorted({k[1] for k in cells}, key=lambda t: ["triangle", "square", "pi", "spiral"].index(t)
                        if t in ("triangle", "square", "pi", "spiral") else 9)
         for kind in ("trace", "transfer"):
@@ -340,6 +341,10 @@ def fig_overlays(runs: list[Run], out: Path) -> list[Path]:
             paths += _save(fig, out, f"overlays_{variant}" + ("_transfer" if kind == "transfer" else ""))
             plt.close(fig)
     return paths
+
+
+def _object_key(name: str) -> tuple:
+    return (OBJECT_ORDER.index(name), name) if name in OBJECT_ORDER else (len(OBJECT_ORDER), name)
 
 
 def _boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None):
@@ -384,7 +389,7 @@ def fig_initial(runs: list[Run], out: Path) -> list[Path]:
         ax.set_xticks(x, [str(n) for n in levels])
         ax.set_xlabel("# of initial actions")
         ax.set_ylabel(yl)
-        ax.legend(loc="upper right", frameon=False)
+        ax.legend(loc="best", frameon=False)
     a1.set_title("Manipulation error (finished traces)")
     a2.set_title("Adapting actions")
     fig.tight_layout()
@@ -421,7 +426,7 @@ def fig_sigma(runs: list[Run], out: Path) -> list[Path]:
     for ax in (a1, a2):
         ax.set_xticks(x, [f"{s:g}" for s in levels])
         ax.set_xlabel("MPC optimization scale (σ)")
-        ax.legend(frameon=False, loc="upper right")
+        ax.legend(frameon=False, loc="best")
     a1.set_ylabel("# of adapting actions (mean ± s.e.)")
     a2.set_ylabel("mm  /  share")
     a1.set_title("Adapting actions")
@@ -448,7 +453,7 @@ def fig_transfer(runs: list[Run], out: Path) -> list[Path]:
         if src_runs:
             init = max({r.initial for r in src_runs}, key=lambda n: sum(1 for r in src_runs if r.initial == n))
             src_runs = [r for r in src_runs if r.initial == init]
-        targets = sorted({r.object for r in t_v})
+        targets = sorted({r.object for r in t_v}, key=_object_key)
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.0, 2.8))
         labels = [f"source\n{source_obj}"] + targets
         pos = np.arange(len(labels)) * 1.0
@@ -461,7 +466,7 @@ def fig_transfer(runs: list[Run], out: Path) -> list[Path]:
         _boxes(a2, [exp_src], [pos[0]], GREEN, width=0.6)
         _boxes(a2, exp_t, pos[1:], BLUE, width=0.6)
         for ax, yl in ((a1, "Manipulation error (mm)"), (a2, "# of exploratory actions\n(initial + adapting)")):
-            ax.set_xticks(pos, labels, rotation=20)
+            ax.set_xticks(pos, labels, rotation=25, ha="right")
             ax.set_ylabel(yl)
             ax.set_xlabel("Target object")
         fin = sum(r.finished for r in t_v)
