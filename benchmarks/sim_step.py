@@ -38,7 +38,7 @@ def settle_per_step(plant: SimPlant) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--l", type=float, default=1.0)
+    ap.add_argument("--l", type=float, default=2.0, help="exploration range l (action units)")
     ap.add_argument("--objects", default=",".join(OBJECTS))
     args = ap.parse_args()
     cfg = load_sim_config()

@@ -5,7 +5,7 @@ An experiment file (see configs/experiments/ and docs/experiments.md)::
     name: exp2_sigma
     out: runs/exp2                 # output folder, relative to the current directory
     n_jobs: 2                      # parallel processes
-    backend: loky                  # any joblib backend: loky (default), multiprocessing, dask, ray...
+    backend: loky                  # optional: any joblib backend (default: the caller's, else loky)
     grid:                          # ordinary cells: explore (initial actions) then trace
       variant: [default]
       object: [orange_cube]
@@ -85,7 +85,7 @@ class Experiment:
     out: str = param(help="output folder (relative to the current directory)")
     description: str = param("", "what the experiment shows")
     n_jobs: int = param(2, "parallel jobs (-1: all cores)")
-    backend: str = param("loky", "joblib backend: loky, multiprocessing, threading, dask, ray, ...")
+    backend: str | None = param(None, "joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
     config: str | None = param(None, "a run config file applied to every cell (see docs/configuration.md)")
     variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
     grid: GridSpec | None = param(None, "ordinary cells")
@@ -285,7 +285,8 @@ def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task) -> list[di
     todo = pending
     if not todo:
         return results
-    with parallel_config(backend=exp.backend, n_jobs=jobs):
+    settings = {"n_jobs": jobs} if exp.backend is None else {"n_jobs": jobs, "backend": exp.backend}
+    with parallel_config(**settings):
         par = Parallel(return_as="generator_unordered")
         for res in par(delayed(run_cell)(c, exp) for c in todo):
             results.append(res)

@@ -225,6 +225,12 @@ def build(cls: type, doc: YamlDoc, data: Any = None, path: tuple = (), base: Any
         raise doc.error(path, str(exc)) from None
 
 
+def _yaml_value(v: Any) -> str:
+    if isinstance(v, tuple):
+        v = list(v)
+    return yaml.safe_dump(v, default_flow_style=True, width=1000).strip().removesuffix("...").strip()
+
+
 def describe(cls: type, indent: str = "") -> str:
     """A field-by-field description of ``cls`` (name, type, default, help), for docs."""
     out = []
@@ -237,7 +243,7 @@ def describe(cls: type, indent: str = "") -> str:
         else:
             default = f.default if f.default is not dataclasses.MISSING else (
                 f.default_factory() if f.default_factory is not dataclasses.MISSING else "(required)")
-            out.append(f"{indent}{f.name}: {default!r}  # {f.metadata.get('help', '')}")
+            out.append(f"{indent}{f.name}: {_yaml_value(default)}  # {f.metadata.get('help', '')}")
     return "\n".join(out)
 
 
