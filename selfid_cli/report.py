@@ -266,10 +266,15 @@ def _style():
     return plt
 
 
-def _save(fig, out: Path, name: str) -> list[Path]:
+def _save(fig, out: Path, name: str, tight: bool = True) -> list[Path]:
+    """Lay out, write PNG and PDF, close the figure."""
+    import matplotlib.pyplot as plt
+    if tight:
+        fig.tight_layout()
     paths = [out / f"{name}.png", out / f"{name}.pdf"]
     fig.savefig(paths[0], dpi=150, bbox_inches="tight")
     fig.savefig(paths[1], bbox_inches="tight")
+    plt.close(fig)
     return paths
 
 
@@ -338,8 +343,7 @@ def fig_overlays(runs: list[Run], out: Path) -> list[Path]:
             fig.suptitle(f"{'Model transfer' if kind == 'transfer' else 'Trajectory tracing'} - variant {variant} (POM, mm)",
                          y=1.0)
             fig.tight_layout(rect=(0, 0.03, 1, 0.98))
-            paths += _save(fig, out, f"overlays_{variant}" + ("_transfer" if kind == "transfer" else ""))
-            plt.close(fig)
+            paths += _save(fig, out, f"overlays_{variant}" + ("_transfer" if kind == "transfer" else ""), tight=False)
     return paths
 
 
@@ -392,10 +396,7 @@ def fig_initial(runs: list[Run], out: Path) -> list[Path]:
         ax.legend(loc="best", frameon=False)
     a1.set_title("Manipulation error (finished traces)")
     a2.set_title("Adapting actions")
-    fig.tight_layout()
-    paths = _save(fig, out, "initial_actions")
-    plt.close(fig)
-    return paths
+    return _save(fig, out, "initial_actions")
 
 
 def fig_sigma(runs: list[Run], out: Path) -> list[Path]:
@@ -431,10 +432,7 @@ def fig_sigma(runs: list[Run], out: Path) -> list[Path]:
     a2.set_ylabel("mm  /  share")
     a1.set_title("Adapting actions")
     a2.set_title("Error and completion")
-    fig.tight_layout()
-    paths = _save(fig, out, "sigma")
-    plt.close(fig)
-    return paths
+    return _save(fig, out, "sigma")
 
 
 def fig_transfer(runs: list[Run], out: Path) -> list[Path]:
@@ -472,9 +470,7 @@ def fig_transfer(runs: list[Run], out: Path) -> list[Path]:
         fin = sum(r.finished for r in t_v)
         a1.set_title(f"variant {v}: {fin}/{len(t_v)} transfer traces finished")
         a2.set_title(f"source: {init if init is not None else '?'} initial actions; targets: 0")
-        fig.tight_layout()
         paths += _save(fig, out, f"transfer_{v}")
-        plt.close(fig)
     return paths
 
 

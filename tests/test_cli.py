@@ -11,18 +11,12 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from selfid_cli.cli import main
 from selfid_cli.mcaplog import read_log
 from selfid_cli.session import Session
 
 LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
 
 
-def run(capsys, *args):
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 @pytest.fixture
@@ -33,23 +27,23 @@ def traj(tmp_path):
 
 
 @pytest.fixture
-def explored(tmp_path, capsys):
+def explored(tmp_path, cli):
     s = tmp_path / "sess"
-    code, out, err = run(capsys, "explore", "--session", str(s), "--object", "orange_cube", "--initial", "8", "-q")
+    code, out, err = cli("explore", "--session", str(s), "--object", "orange_cube", "--initial", "8", "-q")
     assert code == 0, out + err
     return s
 
 
-def test_version_and_help(capsys):
-    code, out, _ = run(capsys, "--version")
+def test_version_and_help(cli):
+    code, out, _ = cli("--version")
     assert code == 0 and out.startswith("selfid ")
     for cmd in ("explore", "trace", "transfer", "report", "sweep"):
-        code, out, _ = run(capsys, cmd, "--help")
+        code, out, _ = cli(cmd, "--help")
         assert code == 0 and "Usage" in out
 
 
-def test_explore_then_trace_writes_a_session_and_a_log(explored, traj, capsys):
-    code, out, err = run(capsys, "trace", traj, "--session", str(explored), "-q")
+def test_explore_then_trace_writes_a_session_and_a_log(explored, traj, cli):
+    code, out, err = cli("trace", traj, "--session", str(explored), "-q")
     assert code == 0, out + err
     assert "keypoints 2/2 reached" in out and "status    finished" in out
     s = Session.open(explored)
@@ -77,10 +71,10 @@ def test_explore_then_trace_writes_a_session_and_a_log(explored, traj, capsys):
     assert all(set(p["pose"]["position"]) == {"x", "y", "z"} for p in topics["/pom"])
 
 
-def test_same_seed_reproduces_a_trace_bit_for_bit(tmp_path, traj, capsys):
+def test_same_seed_reproduces_a_trace_bit_for_bit(tmp_path, traj, cli):
     logs = []
     for name in ("a", "b"):
-        code, out, err = run(capsys, "trace", traj, "--session", str(tmp_path / name), "--create", "--initial", "8", "-q",
+        code, out, err = cli("trace", traj, "--session", str(tmp_path / name), "--create", "--initial", "8", "-q",
                              "--seed", "3")
         assert code == 0, out + err
         logs.append(read_log(next((tmp_path / name / "runs").glob("*.mcap"))))
@@ -88,9 +82,9 @@ def test_same_seed_reproduces_a_trace_bit_for_bit(tmp_path, traj, capsys):
         assert logs[0][topic] == logs[1][topic]
 
 
-def test_transfer_starts_without_exploring(explored, traj, tmp_path, capsys):
+def test_transfer_starts_without_exploring(explored, traj, tmp_path, cli):
     new = tmp_path / "new"
-    code, out, err = run(capsys, "transfer", traj, "--from", str(explored), "--session", str(new),
+    code, out, err = cli("transfer", traj, "--from", str(explored), "--session", str(new),
                          "--object", "pill_bottle", "-q")
     assert code == 0, out + err
     assert "0 exploratory" in out
@@ -105,7 +99,7 @@ def _snapshot(folder: Path) -> dict:
 
 @pytest.mark.parametrize("case", ["missing_session", "bad_trajectory", "unknown_object", "bad_object_file",
                                   "incompatible_model", "tampered_model", "missing_source", "bad_config"])
-def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp_path, capsys):
+def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp_path, cli):
     before = _snapshot(explored)
     bad = tmp_path / "bad.yaml"
     if case == "missing_session":
@@ -138,7 +132,7 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp
         bad.write_text("algorithm:\n  mpc:\n    Q: 0\n")
         args = ["trace", traj, "--session", str(explored), "--config", str(bad)]
         needle = f"{bad}:3: algorithm.mpc.Q: must be >= 1"
-    code, out, err = run(capsys, *args)
+    code, out, err = cli(*args)
     assert code == 2
     lines = [x for x in err.splitlines() if x.strip()]
     assert len(lines) == 1 and needle in lines[0] and lines[0].startswith("selfid: error: "), err
@@ -172,3 +166,26 @@ def test_a_killed_trace_leaves_a_session_that_opens_and_a_readable_log(explored,
     # every executed control's observation is there, except at most the step in flight
     assert len(obs) in (len(controls), len(controls) + 1)
     assert [c["t"] for c in controls] == list(range(len(controls)))
+
+
+def test_ctrl_c_stops_cleanly_log_finished_session_saved(explored):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "trace", "spiral", "--session", str(explored), "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    log = explored / "runs" / "002-trace.mcap"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if log.exists() and len(read_log(log).get("control", [])) >= 10:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out + err
+    assert "status    interrupted" in out and "Traceback" not in err
+    s = Session.open(explored)
+    assert s.manifest["runs"][-1]["status"] == "interrupted"
+    data = read_log(log)
+    assert data["summary"][0]["status"] == "interrupted"  # the log was finished
+    with open(log, "rb") as f:  # and is a complete MCAP file: the seeking reader opens it
+        assert make_reader(f).get_summary() is not None
+    assert any(e["kind"] == "interrupted" for e in data["event"])

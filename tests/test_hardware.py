@@ -14,7 +14,7 @@ from selfid_cli.plants.base import PlantFault
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config
-from selfid_cli.plants.hardware.emulator import (ERR_ACCESS, ERR_CRC, ERR_LENGTH, EmulatedServo, Protocol2Emulator,
+from selfid_cli.plants.hardware.emulator import (ERR_ACCESS, ERR_CRC, ERR_LENGTH, Protocol2Emulator,
                                                  crc16, packet, stuff, unstuff)
 from selfid_cli.plants.hardware.plant import HardwarePlant
 from selfid_cli.plants.hardware.tracker import TagTracker
@@ -253,12 +253,6 @@ def test_bad_hardware_config_is_one_line(tmp_path):
 
 
 # -- end to end: `selfid explore --backend hardware` over emulated servos and a synthetic camera --
-def _run_cli(capsys, *args):
-    from selfid_cli.cli import main
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 @pytest.fixture
@@ -272,9 +266,9 @@ def hw_session(tmp_path, emu, monkeypatch):
     return run, cam
 
 
-def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, capsys):
+def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, cli):
     run, cam = hw_session
-    code, out, err = _run_cli(capsys, "explore", "--session", str(tmp_path / "s"), "--initial", "6",
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "6",
                               "--config", str(run), "-q")
     assert code == 0, out + err
     assert "backend hardware" in out and "6 exploratory" in out
@@ -290,7 +284,7 @@ def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, c
     assert cam.frames > 7
 
 
-def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu, hw_session, capsys):
+def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu, hw_session, cli):
     run, cam = hw_session
     real_read = cam.read
 
@@ -299,8 +293,24 @@ def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu,
             emu.servos[1].hardware_error = 1 << 2  # overheating, in the middle of the exploration
         return real_read()
     cam.read = read_and_fail
-    code, out, err = _run_cli(capsys, "explore", "--session", str(tmp_path / "s"), "--initial", "8",
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "8",
                               "--config", str(run), "-q")
     assert code == 1
     assert "status    fault" in out and "servo 1: overheating" in out
     assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, cli):
+    cam = SyntheticCamera(emu)
+    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
+    monkeypatch.setattr("selfid_cli.plants.hardware.check.open_source", lambda cfg: cam)
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hw_yaml(emu.port))
+    code, out, err = cli("hardware", "check", "--config", hw, "--jog", "--frames", "5")
+    assert code == 0, out + err
+    assert "id   3 thumb         XM430-W210" in out and "tag 0 (tag36h11) in 5 of 5 frames" in out
+    assert "control 0 (fingers) +3: POM moved" in out and "torque released" in out
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    hw.write_text(hw_yaml(emu.port, baud=1000000))
+    code, out, _ = cli("hardware", "check", "--config", hw)
+    assert code == 1 and "no servo answered at 1000000 baud" in out

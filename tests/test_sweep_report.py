@@ -9,11 +9,6 @@ import pytest
 from selfid_cli.cli import main
 
 
-def run(capsys, *args):
-    with pytest.raises(SystemExit) as exc:
-        main(list(args))
-    out, err = capsys.readouterr()
-    return exc.value.code, out, err
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +38,7 @@ transfer:
     return d, exp
 
 
-def test_sweep_runs_cells_in_parallel_and_resumes(swept, capsys):
+def test_sweep_runs_cells_in_parallel_and_resumes(swept, cli):
     d, exp = swept
     out = d / "out"
     cells = sorted((out / "cells").iterdir())
@@ -51,17 +46,17 @@ def test_sweep_runs_cells_in_parallel_and_resumes(swept, capsys):
     pids = {json.loads((c / "manifest.json").read_text())["runs"][0]["pid"] for c in cells}
     assert len(pids) >= 2  # cells ran in more than one process
     stamps = {c.name: (c / "manifest.json").stat().st_mtime_ns for c in cells}
-    code, text, _ = run(capsys, "sweep", str(exp), "-q")
+    code, text, _ = cli("sweep", str(exp), "-q")
     assert code == 0 and "0 run, 6 already done" in text
     assert stamps == {c.name: (c / "manifest.json").stat().st_mtime_ns for c in cells}
     shutil.rmtree(cells[0])
-    code, text, _ = run(capsys, "sweep", str(exp), "-q")
+    code, text, _ = cli("sweep", str(exp), "-q")
     assert "1 run, 5 already done" in text
     summary = json.loads((out / "sweep.json").read_text())
     assert len(summary["results"]) == 6 and summary["seconds"] >= 0
 
 
-def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, capsys):
+def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, cli):
     d, _ = swept
     # a log of a crashed run: a finished log cut short, as a killed process leaves it
     logs = sorted((d / "out").rglob("*.mcap"))
@@ -70,7 +65,7 @@ def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, cap
     data = logs[1].read_bytes()
     (crashed / "001-trace.mcap").write_bytes(data[: len(data) * 2 // 3])
     out = tmp_path / "rep"
-    code, text, err = run(capsys, "report", str(d / "out"), str(tmp_path / "crashed"), "--out", str(out))
+    code, text, err = cli("report", str(d / "out"), str(tmp_path / "crashed"), "--out", str(out))
     assert code == 0, err
     for name in ("overlays_default", "overlays_default_transfer", "initial_actions", "sigma", "transfer_default"):
         for ext in ("png", "pdf"):
@@ -89,15 +84,15 @@ def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, cap
     ("name: x\nout: o\n", "give a grid, a transfer block, or both"),
     ("name: x\nout: o\ngird: {}\n", ":3: gird: unknown field"),
 ])
-def test_bad_experiment_file_one_line_exit_2(tmp_path, capsys, body, needle):
+def test_bad_experiment_file_one_line_exit_2(tmp_path, cli, body, needle):
     f = tmp_path / "bad.yaml"
     f.write_text(body)
-    code, out, err = run(capsys, "sweep", str(f))
+    code, out, err = cli("sweep", str(f))
     lines = [x for x in err.splitlines() if x.strip()]
     assert code == 2 and len(lines) == 1 and needle in lines[0], err
     assert not (Path.cwd() / "o").exists()
 
 
-def test_report_of_nothing_is_a_clear_error(tmp_path, capsys):
-    code, _, err = run(capsys, "report", str(tmp_path), "--out", str(tmp_path / "r"))
+def test_report_of_nothing_is_a_clear_error(tmp_path, cli):
+    code, _, err = cli("report", str(tmp_path), "--out", str(tmp_path / "r"))
     assert code == 2 and "no MCAP logs" in err
