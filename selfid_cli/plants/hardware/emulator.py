@@ -250,6 +250,7 @@ class Protocol2Emulator:
         self._log_q = self._ctx.Queue()
         self._log: list[tuple[str, bytes]] = []
         self._stop = self._ctx.Event()
+        self._ready = self._ctx.Event()
         self._proc = None
         self.lock = self._shared.get_lock()
         self.port = ""
@@ -276,11 +277,15 @@ class Protocol2Emulator:
         tty.setraw(slave)
         self.port = os.ttyname(slave)
         self._stop.clear()
+        self._ready.clear()
         self._proc = self._ctx.Process(target=_serve, name="dxl-emulator", daemon=True,
                                        args=(master, slave, self._initial, self._shared, self._order, self.baud,
-                                             self.check_baud, self._stop, self._log_q))
+                                             self.check_baud, self._stop, self._log_q, self._ready))
         self._proc.start()
         self._master, self._slave = master, slave
+        if not self._ready.wait(timeout=10):  # the servos answer from the first packet on
+            self.stop()
+            raise RuntimeError("the servo emulator did not start")
 
     def stop(self) -> None:
         self._stop.set()
@@ -296,11 +301,17 @@ class Protocol2Emulator:
                 pass
 
 
-def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q) -> None:
+def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q, ready) -> None:
     """The emulator process: answer packets on ``master``, move the servos, mirror their state."""
+    import gc
+    # a forked child inherits the parent's whole heap: a full garbage collection would walk it
+    # (tens of ms, copying pages) and delay an answer past the SDK's timeout, as no servo would
+    gc.freeze()
+    gc.disable()
     bus = _Bus({s.id: s for s in servos}, master, slave, baud, check_baud, log_q, shared, order)
     buf = bytearray()
     last = time.monotonic()
+    ready.set()
     while not stop.is_set():
         r, _, _ = select.select([master], [], [], 0.002)
         now = time.monotonic()
