@@ -29,6 +29,7 @@ camera:
   cy: 256.0
   distortion: [0.0, 0.0, 0.0, 0.0, 0.0]
   warmup_frames: 5
+  flush_frames: 2             # frames dropped after each step (stale buffers)
 tracker:
   family: tag36h11
   tag_id: 0

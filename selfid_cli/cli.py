@@ -190,7 +190,7 @@ def main(argv: Optional[list[str]] = None) -> None:
         err.print("selfid: aborted", markup=False)
         sys.exit(130)
     except KeyboardInterrupt:
-        err.print("selfid: interrupted; the session was saved and the log finished", markup=False)
+        err.print("selfid: interrupted", markup=False)
         sys.exit(130)
     sys.exit(code if isinstance(code, int) else 0)
 

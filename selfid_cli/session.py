@@ -18,7 +18,9 @@ refused. Both refusals are ``UserError`` (one line, exit 2).
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import fcntl
 import hashlib
 import io
 import json
@@ -185,21 +187,16 @@ class Session:
                             "(pass --any-backend to use it anyway)")
 
     # -- artifacts ----------------------------------------------------------------------------
-    def _write_artifact(self, name: str, obj: Any) -> None:
-        data = _joblib_bytes(obj)
-        atomic_write_bytes(self.path / name, data)
-        self.manifest["artifacts"][name] = {"sha256": sha256(data), "bytes": len(data), "written": now()}
-
     def _read_artifact(self, name: str) -> Any:
         entry = self.manifest["artifacts"].get(name)
         path = self.path / name
-        if entry is None:
+        if entry is None or "sha256" not in entry and not path.exists():
             return None
         try:
             data = path.read_bytes()
         except FileNotFoundError:
             raise UserError(f"{path}: missing (the manifest lists it)") from None
-        if sha256(data) != entry["sha256"]:
+        if sha256(data) not in (entry.get("sha256"), entry.get("pending")):
             raise UserError(f"{path}: contents do not match the hash in {MANIFEST} (modified or corrupt); refusing to load it")
         try:
             return joblib.load(io.BytesIO(data))
@@ -207,10 +204,23 @@ class Session:
             raise UserError(f"{path}: cannot be loaded: {exc}") from None
 
     def save_model(self, dataset: Dataset, model: ManipulationModel | None) -> None:
-        """Save D and the models (atomically, each), then the manifest with their hashes."""
-        self._write_artifact(DATASET, dataset.to_arrays())
+        """Save D and the models so that a crash at any point leaves a session that loads.
+
+        The new hashes go into the manifest as 'pending' first, then each file is replaced
+        (atomically), then the manifest is committed. A file matching either its recorded or
+        its pending hash loads; anything else is refused as modified.
+        """
+        blobs = {DATASET: _joblib_bytes(dataset.to_arrays())}
         if model is not None:
-            self._write_artifact(MODEL, model)
+            blobs[MODEL] = _joblib_bytes(model)
+        arts = self.manifest["artifacts"]
+        for name, data in blobs.items():
+            arts.setdefault(name, {})["pending"] = sha256(data)
+        self._save_manifest()
+        for name, data in blobs.items():
+            atomic_write_bytes(self.path / name, data)
+        for name, data in blobs.items():
+            arts[name] = {"sha256": sha256(data), "bytes": len(data), "written": now()}
         self._save_manifest()
 
     def load_dataset(self) -> Dataset | None:
@@ -229,6 +239,33 @@ class Session:
 
     def has_model(self) -> bool:
         return MODEL in self.manifest["artifacts"]
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Hold the session for one command: a second command on it is refused, not interleaved."""
+        path = self.path / ".lock"
+        f = open(path, "a+")
+        try:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                f.seek(0)
+                holder = f.read().strip() or "another process"
+                raise UserError(f"{self.path}: in use by another selfid command (pid {holder}); "
+                                "wait for it to finish") from None
+            f.seek(0)
+            f.truncate()
+            f.write(str(os.getpid()))
+            f.flush()
+            # the manifest may have changed while we were not holding the lock
+            fresh = json.loads((self.path / MANIFEST).read_text())
+            self.manifest = fresh
+            yield self
+        finally:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+            finally:
+                f.close()
 
     # -- runs ---------------------------------------------------------------------------------
     def begin_run(self, command: str, info: dict) -> dict:

@@ -116,9 +116,11 @@ def _convert(tp: Any, value: Any, doc: YamlDoc, path: tuple) -> Any:
         raise last
     if origin is Literal:
         choices = get_args(tp)
-        if value not in choices:
-            raise doc.error(path, f"{value!r} is not {_type_name(tp)}")
-        return value
+        for c in choices:  # equal in value and kind: 2.0 is not the choice 2, true is not 1
+            same_kind = type(value) is type(c) or (type(c) is float and type(value) is int)
+            if same_kind and value == c:
+                return c
+        raise doc.error(path, f"{value!r} is not {_type_name(tp)}")
     if dataclasses.is_dataclass(tp):
         return build(tp, doc, value, path)
     if origin is tuple:

@@ -189,3 +189,11 @@ def test_ctrl_c_stops_cleanly_log_finished_session_saved(explored):
     with open(log, "rb") as f:  # and is a complete MCAP file: the seeking reader opens it
         assert make_reader(f).get_summary() is not None
     assert any(e["kind"] == "interrupted" for e in data["event"])
+
+
+def test_a_session_in_use_is_refused(explored, traj, cli):
+    s = Session.open(explored)
+    with s.lock():
+        code, out, err = cli("trace", traj, "--session", explored, "-q")
+    assert code == 2 and "in use by another selfid command" in err
+    assert [r["command"] for r in Session.open(explored).manifest["runs"]] == ["explore"]

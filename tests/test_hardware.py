@@ -23,7 +23,11 @@ dxl = pytest.importorskip("dynamixel_sdk")
 
 
 @pytest.fixture
-def emu():
+def emu(monkeypatch):
+    # dynamixel-sdk sizes its reply timeout from the USB latency timer (16 ms: about 34 ms for a
+    # short reply). The emulator answers in well under 1 ms, but it is a process on a shared
+    # 2-core machine: give the scheduler slack so a rare descheduling is not a test failure.
+    monkeypatch.setattr("dynamixel_sdk.port_handler.LATENCY_TIMER", 100)
     with Protocol2Emulator(hand_servos()) as e:
         yield e
 
@@ -314,3 +318,89 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     hw.write_text(hw_yaml(emu.port, baud=1000000))
     code, out, _ = cli("hardware", "check", "--config", hw)
     assert code == 1 and "no servo answered at 1000000 baud" in out
+
+
+def test_torque_is_released_even_after_an_interrupted_transaction(hwcfg, emu):
+    plant = HardwarePlant(hwcfg, source=SyntheticCamera(emu))
+    plant.bus.port.is_using = True  # as dynamixel-sdk leaves it when Ctrl-C lands mid-reply
+    plant.close()
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+def test_start_present_keeps_every_motor_where_it_is(tmp_path, emu):
+    f = tmp_path / "hw.yaml"
+    f.write_text(hw_yaml(emu.port, start="present"))
+    cfg = load_hardware_config(str(f))
+    emu.servos[0].position = 1500.0  # abduction away from its 'hold'
+    time.sleep(0.05)
+    before = {i: emu.servos[i].position for i in (0, 1, 2, 3)}
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        plant.execute(np.zeros(2))
+        time.sleep(0.1)
+        after = {i: emu.servos[i].position for i in (0, 1, 2, 3)}
+        assert all(abs(after[i] - before[i]) <= 1.0 for i in before), (before, after)
+        plant.execute(np.array([2.0, 0.0]))  # both fingers move by the same 2 degrees
+        time.sleep(0.2)
+        moved = {i: emu.servos[i].position - after[i] for i in (1, 2)}
+        ticks = 2.0 / 360 * 4096
+        assert all(abs(m - ticks) <= 1.5 for m in moved.values()), moved
+
+
+def test_goals_outside_the_travel_are_never_sent(hwcfg, emu):
+    with HardwarePlant(hwcfg, source=SyntheticCamera(emu)) as plant:
+        limits = {m.id: plant._limits(m) for m in hwcfg.servos.motors}
+        with pytest.raises(PlantFault, match="outside its calibrated travel"):
+            plant.bus.write_goals({1: limits[1][1] + 5, 2: 1000, 3: 1500, 0: 0}, limits)
+
+
+def test_a_latched_hardware_error_is_refused_at_connect(hwcfg, emu):
+    emu.servos[2].hardware_error = 1 << 2
+    time.sleep(0.05)
+    with pytest.raises(HardwareSetupError, match="servo id 2 reports overheating"):
+        HardwarePlant(hwcfg, source=SyntheticCamera(emu))
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+
+
+def test_frames_of_the_wrong_size_are_refused():
+    trk = TagTracker(TrackerConfig(tag_id=5), CAM, Frames([np.zeros((480, 640), np.uint8)]))
+    with pytest.raises(PlantFault, match="delivers 640x480 frames"):
+        trk.pom()
+
+
+def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    import cv2
+
+    from selfid_cli.mcaplog import read_log
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    K6 = np.array([[600.0, 0, 320.0], [0, 600.0, 240.0], [0, 0, 1.0]])
+    for k in range(400):
+        t = np.array([0.0005 * np.sin(k), 0.0005 * np.cos(k), 0.3])
+        cv2.imwrite(str(frames / f"f{k:04d}.png"),
+                    tagrender.render(0, 0.03, K6, tagrender.rotation(), t, 640, 480, supersample=1))
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
+    run = tmp_path / "run.yaml"
+    run.write_text(f"backend: hardware\nhardware: {hw}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "explore", "--session", str(tmp_path / "s"),
+                             "--initial", "150", "--config", str(run), "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
+    log = tmp_path / "s" / "runs" / "001-explore.mcap"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if log.exists() and len(read_log(log).get("control", [])) >= 5:
+            break
+        time.sleep(0.05)
+    assert any(emu.servos[i].torque for i in (1, 2, 3))
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, out + err
+    assert "Traceback" not in err
+    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    data = read_log(log)
+    assert data["summary"][0]["status"] == "interrupted"

@@ -81,6 +81,7 @@ class RunState:
     t: int = 0
     z: np.ndarray | None = None
     z_true: np.ndarray | None = None
+    z_start: np.ndarray | None = None  # z_0: the POM observed before the run's first action
     explore_actions: int = 0
     adapt_actions: int = 0
     mpc_steps: int = 0
@@ -141,6 +142,7 @@ class Runner:
         obs = self.plant.observe()
         self.state.time_plant += time.perf_counter() - t0
         self.state.z, self.state.z_true = obs.z, obs.z_true
+        self.state.z_start = obs.z.copy()
         self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
         return obs
 
@@ -222,8 +224,9 @@ class Runner:
     def trace(self, trajectory: Trajectory) -> RunState:
         """Trace the keypoints with MPC, updating the model when eps_t > gamma (Alg. 1 lines 4-12).
 
-        Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault'; plant faults
-        end the trace, they are not raised.
+        The reference starts at z_0, the run's first observation (before any exploration in the
+        same run). Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault';
+        plant faults end the trace, they are not raised.
         """
         if self.model is None:
             raise ValueError("trace needs a fitted model: explore first or pass one in")
@@ -231,7 +234,9 @@ class Runner:
             self.start()
         lp = self.params.loop
         dims = self.model.dims
-        z0 = np.asarray(self.state.z, dtype=float)
+        # Alg. 1 lines 1-2: z_0 is observed before the self-identification and x_0 = z_0; the
+        # keypoints of a relative trajectory are offsets from it
+        z0 = np.asarray(self.state.z_start, dtype=float)
         X = trajectory.absolute(z0)
         if dims == 3:  # the reference lies in the plane of the start POM (constant height)
             X = np.hstack([X, np.full((len(X), 1), z0[2])])
@@ -268,7 +273,8 @@ class Runner:
     def _mpc_step(self, i: int, x_i: np.ndarray, W: np.ndarray) -> None:
         lp = self.params.loop
         t0 = time.perf_counter()
-        res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=self.plant.headroom())
+        bounds = self.plant.headroom() if self.params.mpc.clip_to_bounds else None
+        res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=bounds)
         self.state.time_mpc += time.perf_counter() - t0
         t_plan = self.state.t
         obs = self._execute(res.control, "mpc")  # Alg. 1 line 7

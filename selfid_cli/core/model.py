@@ -38,7 +38,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-from selfid_cli.core.params import param
+from selfid_cli.core.params import ParamError, param
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +53,12 @@ class ModelParams:
     length_scale_bounds: tuple[float, float] = param(
         (0.5, 100.0), "RBF length-scale bounds, in standard deviations of the training inputs (20 points cannot resolve less)", gt=0)
     noise_bounds: tuple[float, float] = param((1e-3, 1.0), "WhiteKernel noise-level bounds, in variances of the normalized targets", gt=0)
+
+    def __post_init__(self) -> None:
+        for name in ("length_scale_bounds", "noise_bounds"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ParamError(name, f"the lower bound {lo} must be below the upper bound {hi}")
 
 
 @dataclasses.dataclass

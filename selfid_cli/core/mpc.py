@@ -69,7 +69,8 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
     """Alg. 3: the control for POM z (mm) on the segment ``waypoints`` (W_i, (M, D) mm).
 
     ``bounds``: (lo, hi) of the allowed control increment, (C,) each, from the actuators'
-    current targets and ranges; used only when ``params.clip_to_bounds``.
+    current targets and ranges; used only when ``params.clip_to_bounds``: each rollout's k-th
+    control is clipped to what its earlier controls left of that headroom.
     """
     D = waypoints.shape[1]
     M = len(waypoints)
@@ -86,7 +87,7 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
     zs[:, 0] = z0
     targets = waypoints[idx_aim]
     clip = params.clip_to_bounds and bounds is not None
-    us = noise = None
+    us = noise = spent = None
     for k in range(L):
         u = model.inverse(targets[k] - zs[:, k])  # Eq. 8, all Q rollouts at once
         if us is None:
@@ -96,8 +97,13 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
             noise = rng.normal(0.0, std, size=(L, Q, C)) if std > 0 else None
         if noise is not None:
             u += noise[k]
-        if clip:
-            np.clip(u, bounds[0], bounds[1], out=u)
+        if clip:  # what is left of the headroom after this rollout's earlier controls
+            if spent is None:
+                np.clip(u, bounds[0], bounds[1], out=u)
+                spent = u.copy()
+            else:
+                np.clip(u, bounds[0] - spent, bounds[1] - spent, out=u)
+                spent += u
         us[:, k] = u
         zs[:, k + 1] = model.forward(u) + zs[:, k]
     diff = zs - waypoints[idx_cost]

@@ -112,6 +112,12 @@ class DynamixelBus:
                                          f"({', '.join(f'{n}={m}' for n, m in self.table.model_numbers.items())}); "
                                          "check servos.model")
         self.models = found
+        if self.table.protocol == 2.0:
+            for i in self.ids:
+                latched = decode_bits(self.read(i, "hardware_error_status"), HARDWARE_ERROR_BITS)
+                if latched:
+                    raise HardwareSetupError(f"servo id {i} reports {', '.join(latched)} (latched from before; the servo "
+                                             "refuses torque until it is rebooted or power-cycled)")
 
     # -- register access ----------------------------------------------------------------------
     def write(self, dxl_id: int, name: str, value: int) -> None:
@@ -153,19 +159,22 @@ class DynamixelBus:
         for i in self.ids:
             lo, hi = limits[i]
             if t.protocol == 2.0:
-                self.write(i, "operating_mode", t.position_mode)
-                self.write(i, "current_limit", self.force_limit_raw())
-                self.write(i, "min_position_limit", lo)
-                self.write(i, "max_position_limit", hi)
+                # (in current-based position mode the servo ignores its position limits: the
+                # plant's own clipping and write_goals' check are what keep goals in range)
+                eeprom = {"operating_mode": t.position_mode, "current_limit": self.force_limit_raw(),
+                          "min_position_limit": lo, "max_position_limit": hi}
             else:
-                self.write(i, "cw_angle_limit", lo)
-                self.write(i, "ccw_angle_limit", hi)
+                eeprom = {"cw_angle_limit": lo, "ccw_angle_limit": hi}
+            for name, value in eeprom.items():  # EEPROM wears: write only what differs
+                if self.read(i, name) != value:
+                    self.write(i, name, value)
+        speed = max(1, int(round(self.cfg.profile_velocity_rpm / t.speed_unit_rpm)))
         for i in self.ids:
             if t.protocol == 2.0:
-                self.write(i, "profile_velocity", max(1, int(round(self.cfg.profile_velocity_rpm / 0.229))))
+                self.write(i, "profile_velocity", speed)
                 self.write(i, "goal_current", self.force_limit_raw())
             else:
-                self.write(i, "moving_speed", max(1, int(round(self.cfg.profile_velocity_rpm / 0.114))))
+                self.write(i, "moving_speed", speed)
                 self.write(i, "torque_limit", self.force_limit_raw())
 
     def torque_on(self, goals: dict[int, int]) -> None:
@@ -175,20 +184,41 @@ class DynamixelBus:
             self.write(i, "torque_enable", 1)
 
     def torque_off(self) -> list[str]:
-        """Release every servo, trying all of them even if some fail; returns the failures."""
-        failures = []
+        """Release every servo, trying all of them (twice) even if some fail, then a broadcast
+        torque-off; returns the servos that did not confirm."""
         if self.port is None or self.ph is None:
-            return failures
+            return []
+        # an interrupted transaction (Ctrl-C while waiting for a reply) leaves the SDK's port
+        # marked busy: every later write would fail with "Port is in use!"
+        self.port.is_using = False
+        try:
+            self.port.clearPort()
+        except Exception:
+            pass
+        failures = {}
         for i in self.ids:
-            try:
-                self.write(i, "torque_enable", 0)
-            except Exception as exc:  # keep going: every servo must be tried
-                failures.append(f"servo {i}: {exc}")
-        return failures
+            for _ in range(2):
+                try:
+                    self.write(i, "torque_enable", 0)
+                    failures.pop(i, None)
+                    break
+                except Exception as exc:  # keep going: every servo must be tried
+                    failures[i] = f"servo {i}: {exc}"
+                    self.port.is_using = False
+        try:  # and once more to everyone at once (no status packets for a broadcast)
+            addr, _size = self.table.reg("torque_enable")
+            self.ph.write1ByteTxOnly(self.port, 0xFE, addr, 0)
+        except Exception:
+            pass
+        return list(failures.values())
 
     # -- the hot path -------------------------------------------------------------------------
-    def write_goals(self, goals: dict[int, int]) -> None:
+    def write_goals(self, goals: dict[int, int], limits: dict[int, tuple[int, int]] | None = None) -> None:
+        """Sync write of goal positions (ticks); any goal outside ``limits`` is refused unsent."""
         sdk = _sdk()
+        for i, g in goals.items():
+            if limits is not None and not limits[i][0] <= g <= limits[i][1]:
+                raise PlantFault(f"goal {g} for servo {i} is outside its calibrated travel {limits[i]}; not sent")
         addr, size = self.table.reg("goal_position")
         group = sdk.GroupSyncWrite(self.port, self.ph, addr, size)
         payload = b""
@@ -233,13 +263,16 @@ class DynamixelBus:
                 if not group.isAvailable(i, start, end - start):
                     raise PlantFault(f"servo {i} did not answer the sync read")
                 moving = group.getData(i, start, 1)
+                # Moving Status bit 1: the motion profile is still running (a servo that is still
+                # accelerating may not yet report Moving)
+                profile = group.getData(i, start + 1, 1) & 0x02
                 a, s = self.table.reg("present_current")
                 cur = group.getData(i, a, s)
                 cur = cur - (1 << 16) if cur >= 1 << 15 else cur
                 a, s = self.table.reg("present_position")
                 pos = group.getData(i, a, s)
                 pos = pos - (1 << 32) if pos >= 1 << 31 else pos
-                out[i] = (pos, cur, bool(moving))
+                out[i] = (pos, cur, bool(moving or profile))
         else:
             for i in self.ids:
                 pos = self.read(i, "present_position")
@@ -261,6 +294,7 @@ class DynamixelBus:
                 bits = decode_bits(err, P1_ERROR_BITS)
                 if bits:
                     out[i] = bits
+            self.last_errors.clear()
         return out
 
     def load_fraction(self, raw: int) -> float:

@@ -31,6 +31,10 @@ class FrameSource(Protocol):
         """The next frame, (H, W) uint8. Raises PlantFault when no frame can be had."""
         ...
 
+    def fresh(self) -> None:
+        """Drop whatever the source buffered: the next read is exposed after this call."""
+        ...
+
     def close(self) -> None: ...
 
 
@@ -52,8 +56,14 @@ class VideoSource:
             self.cap.set(cv2.CAP_PROP_FRAME_HEIGHT, cfg.height)
             self.cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # keep the freshest frame, not a stale queue
         self.description = f"{'camera' if self.is_camera else 'video'} {src}"
+        self.flush_frames = cfg.flush_frames if self.is_camera else 0
         for _ in range(cfg.warmup_frames if self.is_camera else 0):
             self.cap.read()
+
+    def fresh(self) -> None:
+        # CAP_PROP_BUFFERSIZE is only a hint: V4L2 may still hold frames exposed during the motion
+        for _ in range(self.flush_frames):
+            self.cap.grab()
 
     def read(self) -> np.ndarray:
         cv2 = _cv2()
@@ -77,6 +87,9 @@ class FolderSource:
             raise UserError(f"camera source {folder}: no images ({', '.join(IMAGE_SUFFIXES)}) in the folder")
         self.i = 0
         self.description = f"image folder {folder} ({len(self.files)} images)"
+
+    def fresh(self) -> None:
+        pass  # a recording has no stale buffer
 
     def read(self) -> np.ndarray:
         cv2 = _cv2()

@@ -73,6 +73,7 @@ class CameraConfig:
     cy: float = param(256.0, "principal point y, px")
     distortion: tuple[float, ...] = param((0.0, 0.0, 0.0, 0.0, 0.0), "OpenCV distortion k1 k2 p1 p2 [k3]; frames are undistorted first")
     warmup_frames: int = param(5, "frames dropped after opening (auto exposure)", ge=0)
+    flush_frames: int = param(2, "frames dropped after each step, so no frame exposed before the motion ended is used (cameras only)", ge=0)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -23,6 +23,7 @@ class ControlTable:
     stall_current_A: float = 0.0   # Protocol 2.0: stall current at 12 V
     torque_limit_max: int = 0      # Protocol 1.0: Torque Limit full scale
     position_mode: int | None = None  # Operating Mode value used (Protocol 2.0)
+    speed_unit_rpm: float = 0.229  # rev/min per unit of Profile Velocity (XM) or Moving Speed (MX/RX)
 
     def reg(self, name: str) -> tuple[int, int]:
         try:
@@ -36,9 +37,10 @@ XM430 = ControlTable(
     ticks_per_rev=4096, max_position=4095, eeprom_end=64,
     registers={
         "model_number": (0, 2), "firmware_version": (6, 1), "id": (7, 1), "baud_rate": (8, 1),
-        "operating_mode": (11, 1), "current_limit": (38, 2), "max_position_limit": (48, 4),
+        "operating_mode": (11, 1), "current_limit": (38, 2), "velocity_limit": (44, 4), "max_position_limit": (48, 4),
         "min_position_limit": (52, 4), "torque_enable": (64, 1), "hardware_error_status": (70, 1),
         "goal_pwm": (100, 2), "goal_current": (102, 2), "profile_velocity": (112, 4), "goal_position": (116, 4), "moving": (122, 1),
+        "moving_status": (123, 1),
         "present_current": (126, 2), "present_velocity": (128, 4), "present_position": (132, 4),
         "present_input_voltage": (144, 2), "present_temperature": (146, 1),
     },
@@ -54,11 +56,11 @@ MX28_P1 = ControlTable(
         "torque_enable": (24, 1), "goal_position": (30, 2), "moving_speed": (32, 2), "torque_limit": (34, 2),
         "present_position": (36, 2), "present_speed": (38, 2), "present_load": (40, 2), "moving": (46, 1),
     },
-    torque_limit_max=1023,
+    torque_limit_max=1023, speed_unit_rpm=0.114,
 )
 
 RX28_P1 = dataclasses.replace(MX28_P1, name="RX-28 (Protocol 1.0)", model_numbers={28: "RX-28"},
-                              ticks_per_rev=1024 * 360 / 300, max_position=1023)
+                              ticks_per_rev=1024 * 360 / 300, max_position=1023, speed_unit_rpm=0.111)
 
 TABLES = {"xm430": XM430, "mx28": MX28_P1, "rx28": RX28_P1}
 

@@ -2,35 +2,44 @@
 
 Controls: u (2,) in action units, one per control (0: the two coupled fingers, 1: the thumb).
 A control's target is in action units from the open end of its travel; one unit is
-``servos.degrees_per_unit`` degrees of servo rotation. For each motor, the target becomes an
-amount a in [0, 1] of its calibrated travel and a goal position in ticks, as the lab's driver
-does: goal = max_position * (min + a (max - min)), mirrored for direction -1.
+``servos.degrees_per_unit`` degrees of servo rotation. Each motor turns by the same number of
+units as its control, from its own start position: with ``start: present`` every motor keeps
+where it is (the two fingers may differ), with ``start: close`` the fingers are driven to the
+same amount first. A motor's position in units becomes an amount a in [0, 1] of its calibrated
+travel and a goal in ticks, as the lab's driver does: goal = max_position * (min + a (max - min)),
+mirrored for direction -1.
 
-Safety, on every step: the increment is clipped to ``max_step_units`` and the target to its
-range (the clipped command is what is reported and logged); goals never leave the calibrated
-range (the servos' own position limits are set to it too); after the motion settles the
-hardware error status is read and any error (overload, overheating, ...) stops the run. Torque
-is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the context
-manager), SIGTERM (turned into SystemExit while the plant is open) and interpreter exit (atexit).
+Safety, on every step: the increment is clipped to ``max_step_units`` and the target to the
+range every motor of the control can reach (the clipped command is what is reported and
+logged), so no goal leaves a motor's calibrated travel and no motor moves more than
+``max_step_units`` per step; ``bus.write_goals`` refuses any goal outside the travel as a second
+line of defence (in current-based position mode the servos' own position limits do not apply).
+After the motion settles the hardware error status is read; any error stops the run.
+
+Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
+context manager), SIGTERM and SIGHUP (turned into SystemExit while the plant is open) and
+interpreter exit (atexit). ``close`` blocks those signals while it releases the servos, frees a
+port left busy by an interrupted transaction, and ends with a broadcast torque-off.
 """
 
 from __future__ import annotations
 
 import atexit
 import signal
+import sys
 import threading
 import time
-import weakref
 
 import numpy as np
 
 from selfid_cli.plants.base import Observation, PlantBase, PlantFault, PlantStatus
-from selfid_cli.plants.hardware.bus import DynamixelBus
+from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig, load_hardware_config
 from selfid_cli.plants.hardware.tracker import TagTracker
 
-_OPEN: "weakref.WeakSet[HardwarePlant]" = weakref.WeakSet()
+_OPEN: "set[HardwarePlant]" = set()  # strong references: an unclosed plant is still released at exit
+_SIGNALS = tuple(s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)) if s is not None)
 
 
 def _release_all() -> None:
@@ -50,26 +59,27 @@ class HardwarePlant(PlantBase):
         self.bus = bus or DynamixelBus(cfg.servos)
         self.source: FrameSource | None = None
         self._closed = False
-        self._prev_sigterm = None
+        self._prev_handlers: dict = {}
         table = self.bus.table
         sc = cfg.servos
         self.motors: list[MotorConfig] = list(sc.motors)
         # amount of travel per action unit, for each motor
         self._per_unit = {m.id: sc.degrees_per_unit / 360.0 * table.ticks_per_rev / (table.max_position * (m.max - m.min))
                           for m in self.motors}
-        self._lower = np.zeros(2)
-        self._upper = np.array([min(1.0 / self._per_unit[m.id] for m in self.motors if m.control == c) for c in (0, 1)])
+        self._offset = {m.id: 0.0 for m in self.motors}     # motor position - control target, units
+        self._hold = {m.id: m.hold for m in self.motors if m.control is None}
         self._targets = np.zeros(2)
         self._last_state: dict = {}
+        self._update_bounds()
         try:
             self.bus.open()
             _OPEN.add(self)
-            self._install_sigterm()
+            self._install_signals()
             self.bus.check()
             self.bus.configure({m.id: self._limits(m) for m in self.motors})
             present = {i: s[0] for i, s in self.bus.read_state().items()}
-            self._targets = self._targets_from_ticks(present)
-            self.bus.torque_on({m.id: int(np.clip(present[m.id], *self._limits(m))) for m in self.motors})
+            self._adopt(present, keep_offsets=(sc.start == "present"))
+            self.bus.torque_on(self.goals_for(self._targets))
             self.source = source or open_source(cfg.camera)
             self.tracker = TagTracker(cfg.tracker, cfg.camera, self.source)
             self._start_grasp()
@@ -95,52 +105,70 @@ class HardwarePlant(PlantBase):
         lo, hi = self._limits(m)
         return int(np.clip(round(mp * frac), lo, hi))
 
+    def _amount(self, m: MotorConfig, ticks: int) -> float:
+        frac = ticks / self.bus.table.max_position
+        if m.direction == -1:
+            frac = 1.0 - frac
+        return float(np.clip((frac - m.min) / (m.max - m.min), 0.0, 1.0))
+
     def goals_for(self, targets: np.ndarray) -> dict[int, int]:
         """Goal positions (ticks) of every motor for control targets (action units)."""
         out = {}
         for m in self.motors:
-            amount = m.hold if m.control is None else targets[m.control] * self._per_unit[m.id]
+            if m.control is None:
+                amount = self._hold[m.id]
+            else:
+                amount = (targets[m.control] + self._offset[m.id]) * self._per_unit[m.id]
             out[m.id] = self._goal(m, amount)
         return out
 
-    def _targets_from_ticks(self, ticks: dict[int, int]) -> np.ndarray:
-        """Control targets from present positions (the mean over a control's motors)."""
-        mp = self.bus.table.max_position
-        t = np.zeros(2)
+    def _adopt(self, ticks: dict[int, int], keep_offsets: bool) -> None:
+        """Take the present positions as the current state: each control's target is the mean of
+        its motors (in units); with ``keep_offsets`` every motor keeps its own position, else
+        the fingers of a control will share one amount. Held motors keep where they are."""
+        units = {m.id: self._amount(m, ticks[m.id]) / self._per_unit[m.id] for m in self.motors if m.control is not None}
         for c in (0, 1):
-            vals = []
-            for m in self.motors:
-                if m.control != c:
-                    continue
-                frac = ticks[m.id] / mp
-                if m.direction == -1:
-                    frac = 1.0 - frac
-                amount = (frac - m.min) / (m.max - m.min)
-                vals.append(np.clip(amount, 0.0, 1.0) / self._per_unit[m.id])
-            t[c] = float(np.mean(vals))
-        return np.clip(t, self._lower, self._upper)
+            ids = [m.id for m in self.motors if m.control == c]
+            self._targets[c] = float(np.mean([units[i] for i in ids]))
+            for i in ids:
+                self._offset[i] = units[i] - self._targets[c] if keep_offsets else 0.0
+        for m in self.motors:
+            if m.control is None and keep_offsets:
+                self._hold[m.id] = self._amount(m, ticks[m.id])
+        self._update_bounds()
+        self._targets = np.clip(self._targets, self._lower, self._upper)
+
+    def _update_bounds(self) -> None:
+        """The target range of each control: every one of its motors stays within its travel."""
+        lo, hi = np.zeros(2), np.zeros(2)
+        for c in (0, 1):
+            ms = [m for m in self.motors if m.control == c]
+            lo[c] = max(-self._offset[m.id] for m in ms)
+            hi[c] = min(1.0 / self._per_unit[m.id] - self._offset[m.id] for m in ms)
+        self._lower, self._upper = lo, hi
 
     # -- motion -------------------------------------------------------------------------------
     def _move_to(self, targets: np.ndarray, timeout: float) -> None:
-        self.bus.write_goals(self.goals_for(targets))
-        self._settle(timeout)
+        goals = self.goals_for(targets)
+        self.bus.write_goals(goals, {m.id: self._limits(m) for m in self.motors})
+        self._settle(goals, timeout)
         errors = self.bus.hardware_errors()
         if errors:
             detail = "; ".join(f"servo {i}: {', '.join(e)}" for i, e in errors.items())
             raise PlantFault(f"hardware error: {detail} (torque released; check the hand before going on)")
 
-    def _settle(self, timeout: float) -> None:
+    def _settle(self, goals: dict[int, int], timeout: float) -> None:
+        """Wait until every servo has finished its motion profile and stopped (or ``timeout``)."""
         sc = self.cfg.servos
         t0 = time.monotonic()
-        time.sleep(sc.poll_interval_s)
         while True:
+            time.sleep(sc.poll_interval_s)
             state = self.bus.read_state()
             self._last_state = state
             if not any(s[2] for s in state.values()):
                 return
             if time.monotonic() - t0 > timeout:
                 return  # still creeping: observe anyway, the step is as settled as it gets
-            time.sleep(sc.poll_interval_s)
 
     def _start_grasp(self) -> None:
         sc = self.cfg.servos
@@ -185,39 +213,61 @@ class HardwarePlant(PlantBase):
                            detail={"positions": {i: s[0] for i, s in state.items()}, "force_limits_N": None})
 
     def close(self) -> None:
-        """Release torque on every servo, close the port and the camera. Safe to call twice."""
+        """Release torque on every servo, close the port and the camera. Safe to call twice.
+
+        SIGINT, SIGTERM and SIGHUP are blocked meanwhile, so a second Ctrl-C cannot cut the
+        release short; if the release fails the plant stays registered and atexit tries again.
+        """
         if self._closed:
             return
-        self._closed = True
+        blocked = self._block_signals()
         try:
             failures = self.bus.torque_off()
             if failures:  # reported, never raised: closing must go on
-                import sys
                 print("selfid: warning: torque release failed: " + "; ".join(failures), file=sys.stderr)
-        finally:
+            released = not failures or self.bus.port is None
+            self._closed = True
             self.bus.close_port()
             if self.source is not None:
                 self.source.close()
-            self._restore_sigterm()
-            _OPEN.discard(self)
+            self._restore_signals()
+            if released:
+                _OPEN.discard(self)
+        finally:
+            self._unblock_signals(blocked)
 
-    # -- SIGTERM: make it run the same cleanup as Ctrl-C ----------------------------------------
-    def _install_sigterm(self) -> None:
+    # -- signals: SIGTERM and SIGHUP run the same cleanup as Ctrl-C -------------------------------
+    def _install_signals(self) -> None:
         if threading.current_thread() is not threading.main_thread():
             return
-        prev = signal.getsignal(signal.SIGTERM)
 
         def handler(signum, frame):
             raise SystemExit(128 + signum)
-        self._prev_sigterm = prev
-        signal.signal(signal.SIGTERM, handler)
+        for sig in _SIGNALS:
+            self._prev_handlers[sig] = signal.getsignal(sig)
+            signal.signal(sig, handler)
 
-    def _restore_sigterm(self) -> None:
-        if self._prev_sigterm is not None and threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGTERM, self._prev_sigterm)
-            self._prev_sigterm = None
+    def _restore_signals(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            for sig, prev in self._prev_handlers.items():
+                signal.signal(sig, prev)
+        self._prev_handlers = {}
+
+    @staticmethod
+    def _block_signals():
+        if not hasattr(signal, "pthread_sigmask"):
+            return None
+        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, *_SIGNALS})
+
+    @staticmethod
+    def _unblock_signals(previous) -> None:
+        if previous is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def open_hardware_plant(config: str = "model_o", source: FrameSource | None = None) -> HardwarePlant:
     """The hardware plant of a config name (in configs/) or path."""
     return HardwarePlant(load_hardware_config(config), source=source)
+
+
+__all__ = ["HardwarePlant", "open_hardware_plant", "HardwareSetupError"]

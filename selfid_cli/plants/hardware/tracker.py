@@ -56,14 +56,21 @@ class TagTracker:
         self.source = source
         self.K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
         self.dist = np.asarray(cam.distortion, dtype=float)
-        self._undistort = bool(np.any(self.dist != 0))
+        self._maps = None
+        if np.any(self.dist != 0):  # undistortion maps computed once, applied to every frame
+            import cv2
+            self._maps = cv2.initUndistortRectifyMap(self.K, self.dist, None, self.K, (cam.width, cam.height),
+                                                     cv2.CV_16SC2)
         self.detector = detector(cfg)
 
     def sight(self, frame: np.ndarray) -> TagSighting | None:
         """The POM tag in one frame, or None if it is absent or ambiguous."""
-        if self._undistort:
+        if frame.shape[:2] != (self.cam.height, self.cam.width):
+            raise PlantFault(f"{getattr(self.source, 'description', 'camera')} delivers {frame.shape[1]}x{frame.shape[0]} "
+                             f"frames, the intrinsics in camera: are for {self.cam.width}x{self.cam.height}")
+        if self._maps is not None:
             import cv2
-            frame = cv2.undistort(frame, self.K, self.dist)
+            frame = cv2.remap(frame, self._maps[0], self._maps[1], cv2.INTER_LINEAR)
         # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
         # principal point in its convention, and report centres and corners in OpenCV's
         dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
@@ -84,6 +91,9 @@ class TagTracker:
         """The POM (3,), mm, camera frame: mean over ``frames_per_observation`` fresh sightings."""
         got: list[np.ndarray] = []
         tried = 0
+        fresh = getattr(self.source, "fresh", None)
+        if fresh is not None:
+            fresh()
         while len(got) < self.cfg.frames_per_observation:
             if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
                 raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
