@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from selfid_cli import config as configmod
-from selfid_cli.core.loop import AlgorithmParams, Runner, split_initial
+from selfid_cli.core.loop import Runner, split_initial
 from selfid_cli.core.records import EventRecord, Record
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
@@ -291,4 +291,4 @@ def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, confi
                 dataset=dataset, model=model)
 
 
-__all__ = ["explore", "trace", "transfer", "Outcome", "AlgorithmParams"]
+__all__ = ["explore", "trace", "transfer", "Outcome"]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import types
-import typing
 from pathlib import Path
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
@@ -17,9 +16,6 @@ import yaml
 
 from selfid_cli.core.params import ParamError
 from selfid_cli.errors import ConfigError
-
-Path_ = tuple  # a path into the document: keys and list indices
-
 
 @dataclasses.dataclass
 class YamlDoc:
@@ -250,4 +246,3 @@ def describe(cls: type, indent: str = "") -> str:
 
 
 __all__ = ["YamlDoc", "parse_yaml", "load_yaml", "build", "describe"]
-_ = typing  # keep typing imported for get_type_hints on string annotations

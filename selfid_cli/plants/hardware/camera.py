@@ -3,7 +3,6 @@ of images. Frames come out as 8-bit grayscale; opencv-python-headless does the c
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Protocol
 
@@ -112,9 +111,3 @@ def open_source(cfg: CameraConfig) -> FrameSource:
         return FolderSource(cfg)
     return VideoSource(cfg)
 
-
-def measure_fps(source: FrameSource, n: int) -> float:
-    t0 = time.perf_counter()
-    for _ in range(n):
-        source.read()
-    return n / max(time.perf_counter() - t0, 1e-9)

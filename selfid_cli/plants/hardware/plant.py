@@ -151,13 +151,13 @@ class HardwarePlant(PlantBase):
     def _move_to(self, targets: np.ndarray, timeout: float) -> None:
         goals = self.goals_for(targets)
         self.bus.write_goals(goals, {m.id: self._limits(m) for m in self.motors})
-        self._settle(goals, timeout)
+        self._settle(timeout)
         errors = self.bus.hardware_errors()
         if errors:
             detail = "; ".join(f"servo {i}: {', '.join(e)}" for i, e in errors.items())
             raise PlantFault(f"hardware error: {detail} (torque released; check the hand before going on)")
 
-    def _settle(self, goals: dict[int, int], timeout: float) -> None:
+    def _settle(self, timeout: float) -> None:
         """Wait until every servo has finished its motion profile and stopped (or ``timeout``)."""
         sc = self.cfg.servos
         t0 = time.monotonic()
