@@ -17,7 +17,7 @@ import time
 import numpy as np
 from joblib import Parallel, delayed
 
-from selfid_cli.config import load_sim_config
+from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plantcheck import random_walk
 from selfid_cli.plantcheck_cli import check, required_box
 from selfid_cli.plants.sim.objects import load_object

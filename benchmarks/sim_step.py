@@ -15,7 +15,7 @@ import time
 import mujoco
 import numpy as np
 
-from selfid_cli.config import load_sim_config
+from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant
 

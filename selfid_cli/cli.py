@@ -38,7 +38,7 @@ ObjectOpt = typer.Option(None, "--object", "-o", help="Object: a shipped name (p
                          "else orange_cube.")
 ConfigOpt = typer.Option(None, "--config", "-c", help="A YAML file overriding the configuration (see docs/configuration.md).")
 VariantOpt = typer.Option(None, "--variant", help="Algorithm preset: 'default' or 'paper' (the paper as written).")
-BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default) or 'hardware'.")
+BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default), 'hardware', or any registered backend.")
 SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (plant noise, exploration, MPC).")
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
 
@@ -56,8 +56,10 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
 
 
 def _backend(value: Optional[str]) -> Optional[str]:
-    if value is not None and value not in ("sim", "hardware"):
-        raise UserError(f"--backend must be 'sim' or 'hardware', got {value!r}")
+    if value is not None:
+        from selfid_cli.plants import registry
+        if value not in registry.names():
+            raise UserError(f"--backend must be one of {', '.join(registry.names())}, got {value!r}")
     return value
 
 
@@ -118,13 +120,14 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              source: str = typer.Option(..., "--from", help="Session whose dataset and models to start from."),
              session: str = typer.Option(..., "--session", "-s", help="New session folder for the new object."),
              obj: str = typer.Option(..., "--object", "-o", help="The new object (name or path)."),
+             backend: Optional[str] = BackendOpt,
              config: Optional[str] = ConfigOpt, variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
              quiet: bool = QuietOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 seed, any_backend, progress=p))
+                                                                 _backend(backend), seed, any_backend, progress=p))
     _finish(outcome)
 
 

@@ -1,14 +1,16 @@
 """Run configuration: which backend, which variant of the algorithms, their parameters.
 
-Sources, later ones win: the variant preset (``VARIANTS``), configs/sim.yaml for the simulated
-plant, an optional user file (``--config``) with any of the sections below, then command-line
-options. A user file looks like::
+Sources, later ones win: the variant preset (``VARIANTS``), the backend's shipped settings
+(configs/sim.yaml for the simulated plant, configs/model_o.yaml for the real hand), an optional
+user file (``--config``) with any of the sections below, then command-line options. A user
+file looks like::
 
     variant: paper              # default | paper
+    backend: sim                # any registered backend (selfid_cli.plants.registry)
     algorithm:                  # any field of AlgorithmParams, e.g.
       mpc: {sigma: 0.05}
-    sim:                        # any field of configs/sim.yaml, e.g.
-      noise: {pom_std_mm: 0.2}
+    sim:                        # a section named after a backend: overrides of its settings,
+      noise: {pom_std_mm: 0.2}  # or the name of a file holding them (hardware: my_hand.yaml)
 """
 
 from __future__ import annotations
@@ -20,9 +22,9 @@ from typing import Any, Literal
 from selfid_cli.core.loop import AlgorithmParams, ExplorationParams, LoopParams
 from selfid_cli.core.model import ModelParams
 from selfid_cli.core.mpc import MPCParams
-from selfid_cli.core.params import param
-from selfid_cli.plants.sim.config import SimConfig
-from selfid_cli.resources import shipped_dir
+from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.errors import UserError
+from selfid_cli.plants import registry
 from selfid_cli.typedyaml import YamlDoc, build, load_yaml
 
 # The paper read literally (docs/variants.md lists each reading) and the default variant, whose
@@ -38,60 +40,89 @@ VARIANTS: dict[str, AlgorithmParams] = {
     ),
 }
 
+_SECTIONS = ("variant", "backend", "algorithm")
 
-@dataclasses.dataclass(frozen=True)
+
+@params
 class RunConfig:
-    """Everything a command needs to run."""
+    """Everything a command needs to run. ``plant`` holds the settings of ``backend`` (its
+    registered config type); None stands for the backend's shipped defaults."""
 
-    backend: Literal["sim", "hardware"] = param("sim", "sim (MuJoCo, the default) or hardware (Dynamixel + camera)")
+    backend: str = param("sim", "a registered backend: sim (MuJoCo, the default), hardware (Dynamixel + camera)")
     variant: Literal["default", "paper"] = param("default", "algorithm preset: default or paper (as written)")
     algorithm: AlgorithmParams = param(default_factory=AlgorithmParams, help="algorithm parameters (override the preset)")
-    sim: SimConfig = param(default_factory=SimConfig, help="the simulated plant (overrides configs/sim.yaml)")
-    hardware: str = param("model_o", "hardware config: a name in configs/ or a path (configs/model_o.yaml)")
+    plant: Any = param(None, "the backend's own settings (configs/sim.yaml, configs/model_o.yaml, ...)")
 
+    def __post_init__(self) -> None:
+        try:
+            backend = registry.get(self.backend)
+        except UserError as exc:
+            raise ParamError("backend", str(exc)) from None
+        if self.plant is None:
+            object.__setattr__(self, "plant", backend.default_config())
+        elif not isinstance(self.plant, backend.config_type):
+            raise ParamError("plant", f"expected {backend.config_type.__name__} for backend {self.backend!r}, "
+                                      f"got {type(self.plant).__name__}")
 
-def _section(doc: YamlDoc, key: str) -> Any:
-    data = doc.data if isinstance(doc.data, dict) else {}
-    return data.get(key)
-
-
-def load_sim_config() -> SimConfig:
-    return build(SimConfig, load_yaml(shipped_dir("configs") / "sim.yaml"))
+    def with_backend(self, name: str | None) -> "RunConfig":
+        """This configuration on another backend (with that backend's shipped settings)."""
+        if name is None or name == self.backend:
+            return self
+        registry.get(name)  # an unknown name is a UserError naming the known ones
+        return dataclasses.replace(self, backend=name, plant=None)
 
 
 def load_run_config(path: str | Path | None = None, variant: str | None = None,
                     backend: str | None = None) -> RunConfig:
-    """The run configuration from the presets, configs/sim.yaml, the user's file and options."""
-    sim = load_sim_config()
-    doc = load_yaml(path) if path is not None else None
-    if doc is not None and doc.data is not None and not isinstance(doc.data, dict):
-        raise doc.error((), "expected a mapping with sections variant, backend, algorithm, sim, hardware")
-    data = dict(doc.data or {}) if doc is not None else {}
-    if doc is not None:
-        known = {f.name for f in dataclasses.fields(RunConfig)}
-        for key in data:
-            if key not in known:
-                raise doc.error((key,), f"unknown section (known: {', '.join(sorted(known))})")
+    """The run configuration from the presets, the backend's settings, the user's file and options."""
+    doc = load_yaml(path) if path is not None else YamlDoc("(defaults)", {}, {})
+    data = doc.data if doc.data is not None else {}
+    if not isinstance(data, dict):
+        raise doc.error((), f"expected a mapping with sections {', '.join(_SECTIONS)}, or a backend's name")
+    known = (*_SECTIONS, *registry.names())
+    for key in data:
+        if key not in known:
+            raise doc.error((key,), f"unknown section (known: {', '.join(known)})")
     chosen = variant or data.get("variant", "default")
     if chosen not in VARIANTS:
-        if doc is not None and variant is None:
+        if path is not None and variant is None:
             raise doc.error(("variant",), f"{chosen!r} is not one of {', '.join(VARIANTS)}")
-        from selfid_cli.errors import UserError
         raise UserError(f"unknown variant {chosen!r}: choose one of {', '.join(VARIANTS)}")
-    base_alg = VARIANTS[chosen]
-    if doc is not None:
-        algorithm = build(AlgorithmParams, doc, data.get("algorithm") or {}, ("algorithm",), base=base_alg)
-        sim = build(SimConfig, doc, data.get("sim") or {}, ("sim",), base=sim)
-        cfg = build(RunConfig, doc, {k: v for k, v in data.items() if k in ("backend", "hardware")}, (),
-                    base=RunConfig(algorithm=algorithm, sim=sim))
-        cfg = dataclasses.replace(cfg, variant=chosen, algorithm=dataclasses.replace(algorithm, variant=chosen))
+    name = backend if backend is not None else data.get("backend", "sim")
+    if not isinstance(name, str) or name not in registry.names():
+        if backend is None:
+            raise doc.error(("backend",), f"{name!r} is not a backend ({', '.join(registry.names())})")
+        registry.get(name)  # raises, naming the known ones
+    algorithm = build(AlgorithmParams, doc, data.get("algorithm") or {}, ("algorithm",), base=VARIANTS[chosen])
+    algorithm = dataclasses.replace(algorithm, variant=chosen)
+    # every backend section is checked, the chosen backend's one is used
+    sections = {b: registry.load_section(registry.get(b), doc, data[b], (b,)) for b in registry.names() if b in data}
+    return RunConfig(backend=name, variant=chosen, algorithm=algorithm, plant=sections.get(name))
+
+
+def snapshot(cfg: RunConfig) -> dict:
+    """A JSON-ready copy of a configuration (what sessions and logs record)."""
+    return dataclasses.asdict(cfg)
+
+
+def from_snapshot(snap: Any, source: str) -> RunConfig:
+    """A configuration back from ``snapshot`` (a session's manifest); ``source`` names it in errors.
+    Reads the first format too, where the simulator's settings were the section ``sim``."""
+    if not isinstance(snap, dict):
+        raise UserError(f"{source}: the configuration snapshot is not a mapping")
+    snap = dict(snap)
+    if "plant" not in snap:  # sessions of selfid 0.1 (manifest format 1)
+        legacy = {"sim": snap.pop("sim", None), "hardware": snap.pop("hardware", None)}
+        snap["plant"] = legacy.get(snap.get("backend", "sim"))
+    doc = YamlDoc(source, snap, {})
+    name = snap.get("backend", "sim")
+    backend = registry.get(name) if isinstance(name, str) else None
+    if backend is None:
+        raise UserError(f"{source}: config.backend: {name!r} is not a backend")
+    plant = snap.get("plant")
+    if isinstance(plant, str):  # a file name (hardware sessions of selfid 0.1)
+        plant_cfg = registry.load_config_file(backend, plant)
     else:
-        cfg = RunConfig(variant=chosen, algorithm=base_alg, sim=sim)
-    if backend is not None:
-        cfg = dataclasses.replace(cfg, backend=backend)
-    return cfg
-
-
-def snapshot(obj: Any) -> Any:
-    """A JSON-ready copy of a config dataclass."""
-    return dataclasses.asdict(obj)
+        plant_cfg = build(backend.config_type, doc, plant or {}, ("plant",), base=backend.default_config())
+    algorithm = build(AlgorithmParams, doc, snap.get("algorithm") or {}, ("algorithm",))
+    return RunConfig(backend=name, variant=snap.get("variant", "default"), algorithm=algorithm, plant=plant_cfg)

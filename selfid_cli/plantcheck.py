@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 from matplotlib.path import Path as MplPath
 
-from selfid_cli.plants.base import GraspLost, Plant, PlantFault
+from selfid_cli.core.plant import GraspLost, Plant, PlantFault, Restorable
 
 Progress = Callable[[str, int, int], None]
 
@@ -58,7 +58,7 @@ def random_walk(plant: Plant, n: int, l: float, rng: np.random.Generator, progre
         except PlantFault as exc:
             return RandomWalkResult(i, False, i, str(exc), times, settles, _range(pts))
         times.append(time.perf_counter() - t0)
-        settles.append(plant.status().detail.get("settle_steps"))
+        settles.append(plant.status().settle_steps)
         pts.append(_pos(obs))
         progress("random walk", i + 1, n)
     return RandomWalkResult(n, True, None, "", times, settles, _range(pts))
@@ -79,17 +79,15 @@ class Ray:
 
 def _at_force_limit(plant: Plant) -> bool:
     st = plant.status()
-    lim = st.detail.get("force_limits_N")
-    if lim is None:
+    if st.force_limits is None:
         return False
-    return bool(np.any(st.loads >= np.asarray(lim) * 0.999))
+    return bool(np.any(st.loads >= st.force_limits * 0.999))
 
 
 def scan_rays(plant: Plant, n_rays: int = 24, step: float = 1.0, max_steps: int = 120,
               progress: Progress = _noop) -> tuple[np.ndarray, list[Ray]]:
     """Rays in control space from the current state. Returns (start POM, rays)."""
-    can_restore = hasattr(plant, "snapshot") and hasattr(plant, "restore")
-    start_state = plant.snapshot() if can_restore else None
+    start_state = plant.snapshot() if isinstance(plant, Restorable) else None
     start = _pos(plant.observe())
     rays = []
     for r, ang in enumerate(np.linspace(0.0, 360.0, n_rays, endpoint=False)):
@@ -112,7 +110,7 @@ def scan_rays(plant: Plant, n_rays: int = 24, step: float = 1.0, max_steps: int 
                 break
             end = _pos(obs)
         rays.append(Ray(float(ang), end, reason, k))
-        if can_restore:
+        if isinstance(plant, Restorable):
             plant.restore(start_state)
         else:
             if reason == "lost":

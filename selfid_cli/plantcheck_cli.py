@@ -7,7 +7,8 @@ from rich.console import Console
 
 from selfid_cli import plantcheck as pc
 from selfid_cli.config import load_run_config
-from selfid_cli.plants.factory import make_plant
+from selfid_cli.core.plant import Restorable
+from selfid_cli.plants import registry
 from selfid_cli.resources import shipped_names
 from selfid_cli.trajectory_file import load_trajectory
 
@@ -29,7 +30,7 @@ def check(plant, steps: int, rays: int, verify: bool, l: float, seed: int, progr
     res["start_targets"] = st.targets.tolist()
     res["start_loads"] = st.loads.tolist()
     res["load_units"] = st.load_units
-    snap = plant.snapshot() if hasattr(plant, "snapshot") else None
+    snap = plant.snapshot() if isinstance(plant, Restorable) else None
     walk = pc.random_walk(plant, steps, l, np.random.default_rng(seed), progress)
     res["walk"] = walk
     if snap is not None:
@@ -129,11 +130,9 @@ def print_report(res: dict, out: Console, name: str) -> bool:
 def run(obj: str, backend: str | None, config: str | None, steps: int, rays: int, verify: bool, seed: int,
         out: Console, progress: bool = False) -> bool:
     cfg = load_run_config(config, None, backend)
-    if cfg.backend == "sim":
-        from selfid_cli.plants.sim.objects import load_object
-        load_object(obj)  # a bad object file fails here, before anything runs
+    ref = registry.get(cfg.backend).check_object(cfg.plant, obj)  # a bad object fails here, before anything runs
     l = cfg.algorithm.exploration.l
-    plant = make_plant(cfg, obj, np.random.SeedSequence(seed))
+    plant = registry.make_plant(cfg.backend, cfg.plant, ref.spec, np.random.SeedSequence(seed))
     with plant:
         if progress:
             from rich.progress import Progress

@@ -156,6 +156,22 @@ class Session:
     def exists(cls, path: str | Path) -> bool:
         return (Path(path) / MANIFEST).exists()
 
+    @staticmethod
+    def last_run(path: str | Path) -> dict | None:
+        """The last run entry of the session at ``path`` without opening it (no lock, no
+        repair): None if there is no readable session or no run. A run whose process is gone
+        reads as 'crashed'."""
+        try:
+            runs = json.loads((Path(path) / MANIFEST).read_text()).get("runs", [])
+        except (OSError, ValueError, AttributeError):
+            return None
+        if not runs or not isinstance(runs[-1], dict):
+            return None
+        run = dict(runs[-1])
+        if run.get("status") == "running" and not _pid_alive(run.get("pid")):
+            run["status"] = "crashed"
+        return run
+
     def _save_manifest(self) -> None:
         atomic_write_json(self.path / MANIFEST, self.manifest)
 
@@ -237,9 +253,6 @@ class Session:
             raise UserError(f"{self.path / MODEL}: not a selfid model")
         return model
 
-    def has_model(self) -> bool:
-        return MODEL in self.manifest["artifacts"]
-
     @contextlib.contextmanager
     def lock(self):
         """Hold the session for one command: a second command on it is refused, not interleaved."""
@@ -297,8 +310,6 @@ class Session:
                                 "info": run["info"], "metrics": metrics})
         atomic_write_json(summary_path, summary)
 
-    def logs(self) -> list[Path]:
-        return [self.path / r["log"] for r in self.manifest["runs"] if (self.path / r["log"]).exists()]
 
 
 def _pid_alive(pid: Any) -> bool:

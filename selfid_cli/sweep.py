@@ -30,7 +30,7 @@ every figure from those logs alone.
 from __future__ import annotations
 
 import dataclasses
-import json
+import itertools
 import shutil
 import time
 import traceback
@@ -39,16 +39,15 @@ from typing import Literal
 
 from joblib import Parallel, delayed, parallel_config
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import UserError
 from selfid_cli.resources import resolve
-from selfid_cli.session import MANIFEST, atomic_write_json
+from selfid_cli.session import Session, atomic_write_json
 from selfid_cli.typedyaml import build, load_yaml
 
-TERMINAL = ("finished", "step_budget", "grasp_lost", "fault")
 
-
-@dataclasses.dataclass(frozen=True)
+@params
 class GridSpec:
     variant: tuple[str, ...] = param(("default",), "algorithm variants: default, paper or one defined under 'variants'")
     object: tuple[str, ...] = param(("orange_cube",), "objects (names or paths)")
@@ -59,7 +58,7 @@ class GridSpec:
     seed0: int = param(0, "seed of the first repeat", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class TransferSpec:
     source_object: str = param("orange_cube", "object the source models are explored on")
     source_initial: int = param(25, "initial exploratory actions of the source sessions", ge=2)
@@ -71,7 +70,7 @@ class TransferSpec:
     seed0: int = param(0, "seed of the first repeat", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class VariantSpec:
     """A named variant for this experiment: a preset plus algorithm overrides (an ablation)."""
 
@@ -79,7 +78,7 @@ class VariantSpec:
     algorithm: dict = param(default_factory=dict, help="overrides of AlgorithmParams, as in a config file")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class Experiment:
     name: str = param(help="experiment name")
     out: str = param(help="output folder (relative to the current directory)")
@@ -140,16 +139,17 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
                 raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
                                                   f"defined here: {', '.join(exp.variants) or 'none'})")
     # check every object and trajectory now, so a typo fails before anything runs
-    from selfid_cli.plants.sim.objects import load_object
+    from selfid_cli.plants import registry
     from selfid_cli.trajectory_file import load_trajectory
-    blocks = [("grid", exp.grid), ("transfer", exp.transfer)]
-    for key, block in blocks:
+    cfg = _variant_config(exp, "default", exp.config)
+    backend = registry.get(cfg.backend)
+    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
         if block is None:
             continue
-        objs = block.object if key == "grid" else (block.source_object, *block.objects)
-        for i, o in enumerate(objs):
+        objs = block.object if isinstance(block, GridSpec) else (block.source_object, *block.objects)
+        for o in objs:
             try:
-                load_object(o)
+                backend.check_object(cfg.plant, o)
             except UserError as exc:
                 raise doc.error((key, "object" if key == "grid" else "objects"), str(exc)) from None
         for t in block.trajectory:
@@ -177,30 +177,31 @@ def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None)
     return cfg
 
 
+def _axes(**axes: tuple) -> list[dict]:
+    """Every combination of the named axes, the last one varying fastest."""
+    return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
+
+
 def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
     """(sources, cells): sources must finish before the transfer cells that use them."""
     out, sources = [], []
     g = exp.grid
     if g is not None:
-        for v in g.variant:
-            for o in g.object:
-                for t in g.trajectory:
-                    for n in g.initial:
-                        for s in g.sigma:
-                            for r in range(g.repeats):
-                                name = f"{v}-{_stem(o)}-{_stem(t)}-n{n}-s{_fmt(s)}-r{r}"
-                                out.append(Cell("trace", name, v, o, t, n, s, r, g.seed0 + r))
+        for c in _axes(variant=g.variant, object=g.object, trajectory=g.trajectory, initial=g.initial,
+                       sigma=g.sigma, repeat=tuple(range(g.repeats))):
+            name = (f"{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}-n{c['initial']}"
+                    f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
+            out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
     tr = exp.transfer
     if tr is not None:
-        for v in tr.variant:
-            for s in tr.sigma:
-                for r in range(tr.repeats):
-                    src = f"source-{v}-{_stem(tr.source_object)}-n{tr.source_initial}-s{_fmt(s)}-r{r}"
-                    sources.append(Cell("source", src, v, tr.source_object, None, tr.source_initial, s, r, tr.seed0 + r))
-                    for o in tr.objects:
-                        for t in tr.trajectory:
-                            name = f"transfer-{v}-{_stem(tr.source_object)}-to-{_stem(o)}-{_stem(t)}-s{_fmt(s)}-r{r}"
-                            out.append(Cell("transfer", name, v, o, t, 0, s, r, tr.seed0 + r, source=src))
+        for c in _axes(variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
+            src = f"source-{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}-s{_fmt(c['sigma'])}-r{c['repeat']}"
+            sources.append(Cell("source", src, object=tr.source_object, trajectory=None, initial=tr.source_initial,
+                                seed=tr.seed0 + c["repeat"], **c))
+            for t in _axes(object=tr.objects, trajectory=tr.trajectory):
+                name = (f"transfer-{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
+                        f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
+                out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
     return sources, out
 
 
@@ -210,15 +211,9 @@ def _cell_folder(out: str | Path, cell: Cell) -> Path:
 
 def _completed_run(folder: Path) -> dict | None:
     """The last run of a cell's session, if it completed (finished or failed for a reason)."""
-    m = folder / MANIFEST
-    if not m.exists():
-        return None
-    try:
-        runs = json.loads(m.read_text()).get("runs", [])
-    except (OSError, ValueError):
-        return None
-    if runs and runs[-1].get("status") in TERMINAL:
-        return runs[-1]
+    run = Session.last_run(folder)
+    if run is not None and RunStatus(run.get("status", RunStatus.CRASHED)).completed:
+        return run
     return None
 
 

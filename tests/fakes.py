@@ -2,13 +2,12 @@
 
 import numpy as np
 
-from selfid_cli.plants.base import GraspLost, Observation, PlantBase, PlantStatus
+from selfid_cli.core.plant import GraspLost, Observation, PlantBase, PlantStatus
 
 
 class LinearPlant(PlantBase):
     """z_{t+1} = z_t + A u (+ a kick at chosen steps) (+ noise). Targets bounded to [lo, hi]."""
 
-    backend = "sim"
     control_dim = 2
 
     def __init__(self, A=None, noise=0.0, seed=0, kicks=None, lose_at=None, lo=-50.0, hi=50.0):

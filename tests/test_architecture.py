@@ -4,8 +4,8 @@ import ast
 from pathlib import Path
 
 CORE = Path(__file__).resolve().parent.parent / "selfid_cli" / "core"
-ALLOWED_PREFIXES = ("selfid_cli.core", "selfid_cli.plants.base", "numpy", "sklearn", "__future__", "dataclasses",
-                    "typing", "math", "time", "warnings")
+ALLOWED_PREFIXES = ("selfid_cli.core", "numpy", "sklearn", "__future__", "dataclasses",
+                    "typing", "math", "time", "warnings", "types", "enum")
 FORBIDDEN_CALLS = {"open", "print", "input"}
 
 
@@ -34,6 +34,6 @@ def test_core_does_no_io():
 
 
 def test_plant_interface_module_is_pure():
-    tree = ast.parse((CORE.parent / "plants" / "base.py").read_text())
+    tree = ast.parse((CORE / "plant.py").read_text())
     for name in _imports(tree):
         assert name.startswith(("numpy", "__future__", "dataclasses", "typing")), name

@@ -10,7 +10,7 @@ import pytest
 
 from hwfakes import SyntheticCamera, hand_servos, hw_yaml
 from selfid_cli.errors import UserError
-from selfid_cli.plants.base import PlantFault
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config

@@ -3,18 +3,18 @@ from typing import Literal
 
 import pytest
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import ConfigError
 from selfid_cli.typedyaml import build, load_yaml, parse_yaml
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class Inner:
     k: float = param(1.0, "a gain", gt=0)
     mode: Literal["a", "b"] = param("a", "a mode")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class Outer:
     name: str = param(help="required name")
     n: int = param(3, "a count", ge=1)

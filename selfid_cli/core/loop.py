@@ -16,14 +16,14 @@ import numpy as np
 from selfid_cli.core.exploration import density_control, random_controls
 from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
 from selfid_cli.core.mpc import MPCParams, mpc_step
-from selfid_cli.core.params import ParamError, param
-from selfid_cli.core.records import (ControlRecord, EventRecord, ObservationRecord, PlanRecord,
-                                     ReferenceRecord, Sink, null_sink)
+from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.core.plant import GraspLost, Observation, Plant, PlantFault
+from selfid_cli.core.records import (ControlRecord, EventKind, EventRecord, ObservationRecord, Phase, PlanRecord,
+                                     ReferenceRecord, RunStatus, Sink, null_sink)
 from selfid_cli.core.trajectory import Trajectory, manipulation_error, segment_waypoints
-from selfid_cli.plants.base import GraspLost, Observation, Plant, PlantFault
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ExplorationParams:
     """Exploratory actions (Alg. 2)."""
 
@@ -35,7 +35,7 @@ class ExplorationParams:
         "density", "how adapting actions are chosen: 'density' (Eq. 5, the paper) or 'random' (like the initial random actions)")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class LoopParams:
     """Alg. 1."""
 
@@ -47,7 +47,7 @@ class LoopParams:
     log_all_rollouts: bool = param(False, "log all Q rollouts at each MPC step, not only the chosen one")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class AlgorithmParams:
     """Everything the algorithms need; ``variant`` names the preset it came from."""
 
@@ -71,9 +71,6 @@ def split_initial(n: int, fraction: float) -> tuple[int, int]:
     return d, a
 
 
-Status = Literal["running", "finished", "step_budget", "grasp_lost", "fault", "interrupted"]
-
-
 @dataclasses.dataclass
 class RunState:
     """Counters and measurements of one run. Errors are per MPC step (Eq. 7, plane, mm)."""
@@ -91,7 +88,7 @@ class RunState:
     keypoints_total: int = 0
     errors: list = dataclasses.field(default_factory=list)
     errors_true: list = dataclasses.field(default_factory=list)
-    status: Status = "running"
+    status: RunStatus = RunStatus.RUNNING
     reason: str = ""
     time_mpc: float = 0.0
     time_fit: float = 0.0
@@ -133,7 +130,7 @@ class Runner:
         self.state = RunState()
 
     # -- plumbing -------------------------------------------------------------------------
-    def event(self, kind: str, message: str, **data) -> None:
+    def event(self, kind: EventKind, message: str, **data) -> None:
         self.sink(EventRecord(self.state.t, kind, message, data))
 
     def start(self) -> Observation:
@@ -146,7 +143,7 @@ class Runner:
         self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
         return obs
 
-    def _execute(self, u: np.ndarray, phase: str) -> Observation:
+    def _execute(self, u: np.ndarray, phase: Phase) -> Observation:
         t0 = time.perf_counter()
         obs = self.plant.execute(u)
         self.state.time_plant += time.perf_counter() - t0
@@ -157,12 +154,12 @@ class Runner:
         self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
         return obs
 
-    def _explore_one(self, u: np.ndarray, phase: str) -> None:
+    def _explore_one(self, u: np.ndarray, phase: Phase) -> None:
         z_before = self.state.z
         obs = self._execute(u, phase)
         # Alg. 2 lines 5-6: the observed motion of the POM, paired with the control as executed
         self.dataset.add(obs.applied if obs.applied is not None else u, obs.z - z_before, phase)
-        if phase == "explore":
+        if phase == Phase.EXPLORE:
             self.state.explore_actions += 1
         else:
             self.state.adapt_actions += 1
@@ -173,12 +170,12 @@ class Runner:
         self.model = ManipulationModel(self.params.model).fit(self.dataset, self.rng_fit)
         self.state.time_fit += time.perf_counter() - t0
         self.state.fits += 1
-        self.event("model_fitted", f"fitted on {len(self.dataset)} points", points=len(self.dataset),
+        self.event(EventKind.MODEL_FITTED, f"fitted on {len(self.dataset)} points", points=len(self.dataset),
                    model=self.model.describe())
         return self.model
 
     # -- Alg. 2 ---------------------------------------------------------------------------
-    def self_identify(self, d: int, a: int, phase: str = "explore") -> ManipulationModel:
+    def self_identify(self, d: int, a: int, phase: Phase = Phase.EXPLORE) -> ManipulationModel:
         """d random and a density-chosen exploratory actions, then fit (Alg. 2).
 
         For adapting actions (Alg. 1 line 9, d = 0) with ``exploration.adapt == 'random'`` the
@@ -188,7 +185,7 @@ class Runner:
             self.start()
         ex = self.params.exploration
         C = self.plant.control_dim
-        if phase == "adapt" and ex.adapt == "random":
+        if phase == Phase.ADAPT and ex.adapt == "random":
             d, a = a, 0
         for u in random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored):
             self._explore_one(u, phase)
@@ -203,22 +200,22 @@ class Runner:
     def explore(self, n: int) -> ManipulationModel:
         """The initial self-identification with n actions split into d random + a density-chosen."""
         d, a = split_initial(n, self.params.exploration.density_fraction)
-        self.event("explore_started", f"{n} initial exploratory actions ({d} random, {a} by Eq. 5)", d=d, a=a)
+        self.event(EventKind.EXPLORE_STARTED, f"{n} initial exploratory actions ({d} random, {a} by Eq. 5)", d=d, a=a)
         try:
-            model = self.self_identify(d, a, "explore")
+            model = self.self_identify(d, a, Phase.EXPLORE)
         except GraspLost as exc:
-            self._fail("grasp_lost", str(exc))
+            self._fail(RunStatus.GRASP_LOST, str(exc))
             raise
         except PlantFault as exc:
-            self._fail("fault", str(exc))
+            self._fail(RunStatus.FAULT, str(exc))
             raise
-        self.event("explore_finished", f"dataset has {len(self.dataset)} points", points=len(self.dataset))
+        self.event(EventKind.EXPLORE_FINISHED, f"dataset has {len(self.dataset)} points", points=len(self.dataset))
         return model
 
-    def _fail(self, status: Status, reason: str) -> None:
+    def _fail(self, status: RunStatus, reason: str) -> None:
         self.state.status = status
         self.state.reason = reason
-        self.event("trace_failed", f"{status}: {reason}", status=status)
+        self.event(EventKind.TRACE_FAILED, f"{status}: {reason}", status=status)
 
     # -- Alg. 1 ---------------------------------------------------------------------------
     def trace(self, trajectory: Trajectory) -> RunState:
@@ -241,7 +238,7 @@ class Runner:
         if dims == 3:  # the reference lies in the plane of the start POM (constant height)
             X = np.hstack([X, np.full((len(X), 1), z0[2])])
         self.state.keypoints_total = len(X)
-        self.event("trace_started", f"{trajectory.name}: {len(X)} keypoints", trajectory=trajectory.name,
+        self.event(EventKind.TRACE_STARTED, f"{trajectory.name}: {len(X)} keypoints", trajectory=trajectory.name,
                    keypoints=X.tolist(), start=z0.tolist())
         x_prev = z0[:dims]  # x_0 = z_0 (Alg. 1 line 2)
         try:
@@ -250,23 +247,23 @@ class Runner:
                 steps = 0
                 while np.linalg.norm(x_i[:2] - self.state.z[:2]) > lp.alpha:  # Alg. 1 line 5
                     if steps >= lp.max_steps_per_keypoint:
-                        self._fail("step_budget", f"keypoint {i} not reached in {steps} MPC steps")
+                        self._fail(RunStatus.STEP_BUDGET, f"keypoint {i} not reached in {steps} MPC steps")
                         return self.state
                     self._mpc_step(i, x_i, W)
                     steps += 1
                 self.state.keypoints_reached = i
-                self.event("keypoint_reached", f"keypoint {i}/{len(X)} reached", index=i,
+                self.event(EventKind.KEYPOINT_REACHED, f"keypoint {i}/{len(X)} reached", index=i,
                            keypoint=x_i.tolist(), z=self.state.z.tolist())
                 x_prev = x_i
         except GraspLost as exc:
-            self._fail("grasp_lost", str(exc))
+            self._fail(RunStatus.GRASP_LOST, str(exc))
             return self.state
         except PlantFault as exc:
-            self._fail("fault", str(exc))
+            self._fail(RunStatus.FAULT, str(exc))
             return self.state
-        self.state.status = "finished"
+        self.state.status = RunStatus.FINISHED
         s = self.state.summary()
-        self.event("trace_finished", f"all {len(X)} keypoints reached", **{k: s[k] for k in (
+        self.event(EventKind.TRACE_FINISHED, f"all {len(X)} keypoints reached", **{k: s[k] for k in (
             "error_mean_mm", "error_max_mm", "error_true_mean_mm", "adapt_actions", "mpc_steps")})
         return self.state
 
@@ -277,7 +274,7 @@ class Runner:
         res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=bounds)
         self.state.time_mpc += time.perf_counter() - t0
         t_plan = self.state.t
-        obs = self._execute(res.control, "mpc")  # Alg. 1 line 7
+        obs = self._execute(res.control, Phase.MPC)  # Alg. 1 line 7
         self.state.mpc_steps += 1
         self.sink(PlanRecord(t_plan, res.rollouts_z[res.best], float(res.costs[res.best]), res.horizon,
                              res.rollouts_z if lp.log_all_rollouts else None))
@@ -290,6 +287,6 @@ class Runner:
         self.sink(ReferenceRecord(self.state.t, i, x_i, W[j], j, eps, eps_true))
         if eps > lp.gamma and lp.b > 0:  # Alg. 1 lines 8-9
             self.state.updates += 1
-            self.event("update_triggered", f"error {eps:.2f} mm > gamma {lp.gamma} mm: {lp.b} adapting actions",
+            self.event(EventKind.UPDATE_TRIGGERED, f"error {eps:.2f} mm > gamma {lp.gamma} mm: {lp.b} adapting actions",
                        error=eps, b=lp.b)
-            self.self_identify(0, lp.b, "adapt")
+            self.self_identify(0, lp.b, Phase.ADAPT)

@@ -38,10 +38,10 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ModelParams:
     """How Gamma and Gamma^-1 are fitted."""
 

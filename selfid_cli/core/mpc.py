@@ -20,7 +20,7 @@ from typing import Literal, Protocol
 
 import numpy as np
 
-from selfid_cli.core.params import param
+from selfid_cli.core.params import param, params
 from selfid_cli.core.trajectory import nearest_waypoint
 
 
@@ -32,7 +32,7 @@ class Model(Protocol):
     def inverse(self, dZ: np.ndarray) -> np.ndarray: ...
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class MPCParams:
     """Alg. 3's hyperparameters."""
 

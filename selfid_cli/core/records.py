@@ -8,11 +8,49 @@ Positions in mm, controls in action units.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, Literal
+import enum
+from typing import Callable
 
 import numpy as np
 
-Phase = Literal["explore", "adapt", "mpc"]
+
+class Phase(enum.StrEnum):
+    """Why an action was executed."""
+
+    EXPLORE = "explore"   # an initial exploratory action (Alg. 2)
+    ADAPT = "adapt"       # an adapting action of a model update (Alg. 1 line 9)
+    MPC = "mpc"           # a control chosen by the MPC (Alg. 3)
+
+
+class RunStatus(enum.StrEnum):
+    """How a run ended (or that it is still going). The one vocabulary of loop, app, session,
+    sweep, log and report."""
+
+    RUNNING = "running"
+    FINISHED = "finished"          # explored, or every keypoint reached
+    STEP_BUDGET = "step_budget"    # a keypoint not reached within loop.max_steps_per_keypoint
+    GRASP_LOST = "grasp_lost"
+    FAULT = "fault"                # the plant could not go on (hardware error, tag lost, ...)
+    INTERRUPTED = "interrupted"    # Ctrl-C, SIGTERM, SIGHUP
+    FAILED = "failed"              # an error before or outside the algorithm (setup, files)
+    CRASHED = "crashed"            # found 'running' with its process gone (SIGKILL, power)
+
+    @property
+    def completed(self) -> bool:
+        """Ran to an outcome of the algorithm (a sweep does not run such a cell again)."""
+        return self in (RunStatus.FINISHED, RunStatus.STEP_BUDGET, RunStatus.GRASP_LOST, RunStatus.FAULT)
+
+
+class EventKind(enum.StrEnum):
+    EXPLORE_STARTED = "explore_started"
+    MODEL_FITTED = "model_fitted"
+    EXPLORE_FINISHED = "explore_finished"
+    TRACE_STARTED = "trace_started"
+    KEYPOINT_REACHED = "keypoint_reached"
+    UPDATE_TRIGGERED = "update_triggered"
+    TRACE_FINISHED = "trace_finished"
+    TRACE_FAILED = "trace_failed"
+    INTERRUPTED = "interrupted"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,11 +101,10 @@ class PlanRecord:
 
 @dataclasses.dataclass(frozen=True)
 class EventRecord:
-    """Something that happened: kind is one of run_started, model_fitted, update_triggered,
-    keypoint_reached, trace_finished, trace_failed, explore_finished, interrupted."""
+    """Something that happened, with what a reader needs to know about it in ``data``."""
 
     t: int
-    kind: str
+    kind: EventKind
     message: str
     data: dict
 

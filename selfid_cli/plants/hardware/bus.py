@@ -11,7 +11,7 @@ from __future__ import annotations
 import struct
 
 from selfid_cli.errors import UserError
-from selfid_cli.plants.base import PlantFault
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.config import ServoConfig
 from selfid_cli.plants.hardware.control_tables import (HARDWARE_ERROR_BITS, P1_ERROR_BITS, TABLES, ControlTable,
                                                         decode_bits)

@@ -8,7 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
-from selfid_cli.plants.base import PlantFault
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.config import CameraConfig
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from selfid_cli.errors import UserError
-from selfid_cli.plants.base import PlantFault
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import open_source
 from selfid_cli.plants.hardware.config import load_hardware_config

@@ -11,12 +11,12 @@ from __future__ import annotations
 import dataclasses
 from typing import Literal
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
 
 BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000)  # XM430 rates dynamixel-sdk accepts
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class MotorConfig:
     id: int = param(help="Dynamixel ID", ge=0, le=252)
     role: Literal["finger_right", "finger_left", "thumb", "abduction"] = param(help="which joint of the Model O")
@@ -31,7 +31,7 @@ class MotorConfig:
             raise ParamError("max", f"must be above min ({self.min})")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ServoConfig:
     port: str = param("/dev/ttyUSB0", "serial port of the U2D2 (or any Dynamixel adapter)")
     baud: int = param(57600, "baud rate set in every servo (factory: 57600)")
@@ -62,7 +62,7 @@ class ServoConfig:
             raise ParamError("protocol", f"{self.model} servos use Protocol {'2.0' if self.model == 'xm430' else '1.0'}")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class CameraConfig:
     source: str = param("0", "camera index (0), device path (/dev/video0), video file, or a folder of images")
     width: int = param(1024, "frame width requested from the camera, px", gt=0)
@@ -76,7 +76,7 @@ class CameraConfig:
     flush_frames: int = param(2, "frames dropped after each step, so no frame exposed before the motion ended is used (cameras only)", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class TrackerConfig:
     family: str = param("tag36h11", "AprilTag family")
     tag_id: int = param(0, "id of the tag on the object: its centre is the POM", ge=0)
@@ -89,7 +89,7 @@ class TrackerConfig:
     threads: int = param(1, "detector threads", ge=1)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class HardwareConfig:
     servos: ServoConfig = param(default_factory=ServoConfig, help="Dynamixel bus and motors")
     camera: CameraConfig = param(default_factory=CameraConfig, help="the top camera")

@@ -32,10 +32,10 @@ import time
 
 import numpy as np
 
-from selfid_cli.plants.base import Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.core.plant import Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
-from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig, load_hardware_config
+from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
 from selfid_cli.plants.hardware.tracker import TagTracker
 
 _OPEN: "set[HardwarePlant]" = set()  # strong references: an unclosed plant is still released at exit
@@ -51,7 +51,6 @@ atexit.register(_release_all)
 
 
 class HardwarePlant(PlantBase):
-    backend = "hardware"
     control_dim = 2
 
     def __init__(self, cfg: HardwareConfig, bus: DynamixelBus | None = None, source: FrameSource | None = None):
@@ -210,7 +209,7 @@ class HardwarePlant(PlantBase):
             loads[c] = max(vals) if vals else 0.0
         return PlantStatus(targets=self._targets.copy(), lower=self._lower.copy(), upper=self._upper.copy(),
                            loads=loads, load_units="fraction", grasp_held=bool(np.all(loads > 0.05)),
-                           detail={"positions": {i: s[0] for i, s in state.items()}, "force_limits_N": None})
+                           detail={"positions": {i: s[0] for i, s in state.items()}})
 
     def close(self) -> None:
         """Release torque on every servo, close the port and the camera. Safe to call twice.
@@ -265,9 +264,4 @@ class HardwarePlant(PlantBase):
             signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-def open_hardware_plant(config: str = "model_o", source: FrameSource | None = None) -> HardwarePlant:
-    """The hardware plant of a config name (in configs/) or path."""
-    return HardwarePlant(load_hardware_config(config), source=source)
-
-
-__all__ = ["HardwarePlant", "open_hardware_plant", "HardwareSetupError"]
+__all__ = ["HardwarePlant", "HardwareSetupError"]

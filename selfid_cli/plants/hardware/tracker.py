@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from selfid_cli.plants.base import PlantFault
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.camera import FrameSource
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig
 

@@ -12,10 +12,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class FingerConfig:
     """One finger (the thumb and each of the coupled fingers are alike)."""
 
@@ -31,7 +31,7 @@ class FingerConfig:
     joint_damping_Nms_per_rad: float = param(0.04, "joint damping, N m s/rad", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class HandConfig:
     base_spacing_mm: float = param(90.0, "distance between the proximal joints of finger A and the thumb, mm", gt=0)
     palm_y_mm: float = param(10.0, "palm surface, mm from the line of the proximal joints", ge=0)
@@ -40,7 +40,7 @@ class HandConfig:
     finger: FingerConfig = param(default_factory=FingerConfig, help="each finger's geometry and springs")
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ActuatorConfig:
     """The servos. One action unit is one degree of spool rotation (see docs/units.md)."""
 
@@ -60,7 +60,7 @@ class ActuatorConfig:
         return 360.0 / self.ticks_per_rev if self.ticks_per_rev else 0.0
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class GraspConfig:
     """How the start grasp is made: close each finger until it touches, then squeeze."""
 
@@ -69,7 +69,7 @@ class GraspConfig:
     min_contact_force_N: float = param(0.05, "a finger holds the object if its contact normal force exceeds this, N", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class PhysicsConfig:
     timestep_s: float = param(0.001, "MuJoCo timestep (keep fixed: it shifts the quasi-static path), s", gt=0)
     settle_velocity: float = param(1e-4, "a step has settled when every |qvel| is below this (m/s, rad/s)", gt=0)
@@ -78,12 +78,12 @@ class PhysicsConfig:
     noslip_iterations: int = param(10, "MuJoCo noslip iterations (stops creep of the held object)", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class NoiseConfig:
     pom_std_mm: float = param(0.1, "standard deviation of the measured POM, each axis, mm", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class SimConfig:
     """configs/sim.yaml."""
 
@@ -96,3 +96,9 @@ class SimConfig:
     def __post_init__(self) -> None:
         if self.hand.palm_y_mm >= self.hand.grasp_y_mm:
             raise ParamError("hand", "palm_y_mm must be below grasp_y_mm")
+
+
+def load_sim_config() -> SimConfig:
+    """The shipped settings, configs/sim.yaml."""
+    from selfid_cli.plants import registry
+    return registry.get("sim").default_config()

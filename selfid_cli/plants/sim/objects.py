@@ -22,14 +22,14 @@ from typing import Literal
 
 import numpy as np
 
-from selfid_cli.core.params import ParamError, param
+from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.resources import resolve
 from selfid_cli.typedyaml import build, load_yaml
 
 ShapeType = Literal["circle", "ellipse", "rounded_rectangle", "polygon"]
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ShapeConfig:
     """One convex planar shape; the fields used depend on ``type``."""
 
@@ -85,13 +85,13 @@ class ShapeConfig:
         return pts @ np.array([[c, s], [-s, c]]) + np.asarray(self.offset_mm)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class TagConfig:
     offset_mm: tuple[float, float] = param((0.0, 0.0), "POM (tag centre) in the object frame, mm")
     height_mm: float = param(60.0, "tag height above the fingers' plane: the POM's z, mm", ge=0)
 
 
-@dataclasses.dataclass(frozen=True)
+@params
 class ObjectConfig:
     """An object for the simulated hand."""
 

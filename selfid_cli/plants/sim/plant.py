@@ -14,7 +14,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from selfid_cli.plants.base import GraspLost, Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.core.plant import GraspLost, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.sim.config import SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
@@ -33,7 +33,6 @@ class SimState:
 class SimPlant(PlantBase):
     """The planar Model O in MuJoCo holding one object. ``seed`` seeds the measurement noise."""
 
-    backend = "sim"
     control_dim = 2
 
     def __init__(self, cfg: SimConfig, obj: ObjectConfig, seed: int | np.random.SeedSequence = 0):
@@ -119,7 +118,6 @@ class SimPlant(PlantBase):
                                 "is the object placed between them?")
             self._apply_targets()
             self._settle()
-        self.contact_targets = self._targets.copy()
         self._targets = np.minimum(self._targets + g.preload_units, self._upper)
         self._apply_targets()
         self._settle()
@@ -174,8 +172,8 @@ class SimPlant(PlantBase):
         touch = self.touching()
         return PlantStatus(targets=self._targets.copy(), lower=self._lower.copy(), upper=self._upper.copy(),
                            loads=self.tendon_forces(), load_units="N", grasp_held=all(touch),
-                           detail={"touching": list(touch), "force_limits_N": self.force_limits().tolist(),
-                                   "settle_steps": self.last_settle_steps})
+                           force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
+                           detail={"touching": list(touch)})
 
     def close(self) -> None:
         """Nothing to release in simulation."""

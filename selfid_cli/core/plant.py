@@ -1,14 +1,16 @@
-"""The Plant interface shared by every backend (simulated Model O, real Model O).
+"""The plant port: what the loop and `plant check` need of a hand, whatever hand it is.
 
 Units: positions in mm in the camera frame (x, y in the plane the object moves in, z up toward
-the camera); controls in action units (see docs/units.md), an increment of the actuator targets.
-The loop only ever talks to this interface; it never asks which backend it has.
+the camera); controls in action units, an increment of the actuator targets (one unit is one
+degree of servo rotation on the shipped backends, docs/sim.md). The loop only ever talks to
+``Plant``; it never asks which backend it has. Backends live in ``selfid_cli.plants`` and are
+registered there (``selfid_cli.plants.registry``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -47,11 +49,14 @@ class Observation:
 
 @dataclasses.dataclass(frozen=True)
 class PlantStatus:
-    """A snapshot for humans and logs.
+    """A snapshot for humans, logs and `plant check`.
 
     targets, lower, upper: actuator targets and their allowed range (C,), action units.
     loads: tendon force (sim, N) or servo load (hardware, fraction of the current limit), (C,).
     load_units: 'N' or 'fraction'. grasp_held: both fingers touch the object.
+    force_limits: the load at which each actuator saturates, in load_units (C,), if known.
+    settle_steps: physics steps the last step took to settle (simulation), if known.
+    detail: anything else worth showing (not read by any algorithm).
     """
 
     targets: np.ndarray
@@ -60,6 +65,8 @@ class PlantStatus:
     loads: np.ndarray
     load_units: str
     grasp_held: bool
+    force_limits: np.ndarray | None = None
+    settle_steps: int | None = None
     detail: dict = dataclasses.field(default_factory=dict)
 
 
@@ -67,7 +74,6 @@ class PlantStatus:
 class Plant(Protocol):
     """One interface for every backend. Use as a context manager: ``close`` always runs."""
 
-    backend: str       # "sim" or "hardware"
     control_dim: int   # C
 
     def observe(self) -> Observation:
@@ -83,26 +89,49 @@ class Plant(Protocol):
         """(lower, upper) allowed actuator targets, (C,) each, action units."""
         ...
 
+    def headroom(self) -> tuple[np.ndarray, np.ndarray]:
+        """The allowed increment (lo, hi) of the next step, (C,) each, action units."""
+        ...
+
     def status(self) -> PlantStatus: ...
 
     def close(self) -> None: ...
 
-    def __enter__(self) -> "Plant": ...
+    def __enter__(self) -> Any: ...
 
-    def __exit__(self, *exc) -> None: ...
+    def __exit__(self, *exc: object) -> None: ...
+
+
+@runtime_checkable
+class Restorable(Protocol):
+    """An optional ability: save the whole plant state and come back to it (the simulator).
+    `plant check` scans its workspace ray by ray from one start with it."""
+
+    def snapshot(self) -> Any: ...
+
+    def restore(self, state: Any) -> None: ...
 
 
 class PlantBase:
-    """Context-manager plumbing for plants: ``close`` on every exit path."""
+    """Plumbing for plants: the context manager (``close`` on every exit path) and a default
+    ``headroom`` from ``bounds`` and the current targets."""
 
-    def __enter__(self):
+    def __enter__(self) -> Any:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def close(self) -> None:  # pragma: no cover - every plant overrides it
+        raise NotImplementedError
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - every plant overrides it
+        raise NotImplementedError
+
+    def status(self) -> PlantStatus:  # pragma: no cover - every plant overrides it
+        raise NotImplementedError
+
     def headroom(self) -> tuple[np.ndarray, np.ndarray]:
-        """The allowed increment (lo, hi), (C,) each: how far each target may still move."""
-        lower, upper = self.bounds()  # type: ignore[attr-defined]
-        targets = self.status().targets  # type: ignore[attr-defined]
+        lower, upper = self.bounds()
+        targets = self.status().targets
         return lower - targets, upper - targets

@@ -1,0 +1,126 @@
+"""The backends a run can use, registered by name: the only place that knows which exist.
+
+A backend is one ``Backend`` record: its name, its settings (a ``core.params`` dataclass and the
+shipped file holding its defaults), how to check an object and how to build the plant. The
+shipped ones (``sim``, ``hardware``) register themselves from their packages; anything else --
+a third hand, a test's toy plant -- registers with one call::
+
+    registry.register(Backend(name="toy", summary="a linear plant", config_type=ToyConfig,
+                              build=lambda cfg, obj, seed: ToyPlant(cfg, seed), control_dim=2))
+
+and is then selectable everywhere: ``--backend toy``, ``backend: toy`` in a config file or an
+experiment, sessions, sweeps, `plant check`. No module outside ``plants/`` branches on a
+backend's name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable
+
+import numpy as np
+
+from selfid_cli.core.plant import Plant
+from selfid_cli.errors import UserError
+
+
+@dataclasses.dataclass(frozen=True)
+class ObjectRef:
+    """An object as the user named it: ``spec`` is what to load (a shipped name or a path),
+    ``name`` the object's own name, for sessions, summaries and logs."""
+
+    spec: str
+    name: str
+
+
+def _object_is_a_label(config: Any, spec: str) -> ObjectRef:
+    return ObjectRef(spec, spec)
+
+
+@dataclasses.dataclass(frozen=True)
+class Backend:
+    """One backend.
+
+    config_type: its settings, a ``core.params`` dataclass (a config file's section named after
+        the backend overrides them, or names a file holding them).
+    config_file: the shipped file (name in configs/) with its default settings; None: the
+        dataclass defaults.
+    build(config, object spec, seed) -> Plant: the plant holding the object, seeded.
+    check_object(config, spec) -> ObjectRef: validate an object before anything runs (UserError);
+        backends that cannot know the object (a real hand) take the spec as its name.
+    control_dim: C, the number of controls.
+    """
+
+    name: str
+    summary: str
+    config_type: type
+    build: Callable[[Any, str, np.random.SeedSequence], Plant]
+    control_dim: int
+    config_file: str | None = None
+    check_object: Callable[[Any, str], ObjectRef] = _object_is_a_label
+    default_object: str = "orange_cube"
+
+    def default_config(self) -> Any:
+        if self.config_file is None:
+            return self.config_type()
+        return load_config_file(self, self.config_file)
+
+
+_REGISTRY: dict[str, Backend] = {}
+_BUILTINS_LOADED = False
+
+
+def register(backend: Backend) -> Backend:
+    """Add (or replace) a backend; returns it."""
+    _REGISTRY[backend.name] = backend
+    return backend
+
+
+def unregister(name: str) -> None:
+    _REGISTRY.pop(name, None)
+
+
+def _load_builtins() -> None:
+    global _BUILTINS_LOADED
+    if not _BUILTINS_LOADED:
+        _BUILTINS_LOADED = True
+        from selfid_cli.plants.hardware import backend as _hardware  # noqa: F401 - registers itself
+        from selfid_cli.plants.sim import backend as _sim  # noqa: F401 - registers itself
+
+
+def names() -> list[str]:
+    _load_builtins()
+    return list(_REGISTRY)
+
+
+def get(name: str) -> Backend:
+    """The backend called ``name``; an unknown name is a UserError listing the known ones."""
+    _load_builtins()
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise UserError(f"unknown backend {name!r}: choose one of {', '.join(_REGISTRY)}") from None
+
+
+def load_config_file(backend: Backend, name_or_path: str) -> Any:
+    """A backend's settings from a file (a name in configs/ or a path)."""
+    from selfid_cli.resources import resolve
+    from selfid_cli.typedyaml import build, load_yaml
+    return build(backend.config_type, load_yaml(resolve("configs", name_or_path)))
+
+
+def load_section(backend: Backend, doc: Any, value: Any, path: tuple) -> Any:
+    """A config file's section for ``backend``: a file name (its whole settings) or a mapping of
+    overrides of its defaults."""
+    from selfid_cli.typedyaml import build
+    if isinstance(value, str):
+        try:
+            return load_config_file(backend, value)
+        except UserError as exc:
+            raise doc.error(path, str(exc)) from None
+    return build(backend.config_type, doc, value if value is not None else {}, path, base=backend.default_config())
+
+
+def make_plant(backend_name: str, config: Any, object_spec: str, seed: np.random.SeedSequence) -> Plant:
+    """The plant of a registered backend holding ``object_spec``."""
+    return get(backend_name).build(config, object_spec, seed)

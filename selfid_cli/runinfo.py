@@ -1,0 +1,57 @@
+"""What a command run was: the typed metadata every run's log (/run) and manifest entry carry.
+
+The report reads runs through this record only (``RunInfo.from_dict``), never through
+configuration key paths: if a figure needs a value, it is a field here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+
+@dataclasses.dataclass(frozen=True)
+class RunInfo:
+    """One command run.
+
+    initial: exploratory actions made in this run before tracing (0 when it used a model it was
+        given); d and a: their split into random and density-chosen (Alg. 2).
+    sigma: the MPC optimization scale the run used, action units.
+    model_points: points in the dataset behind the model the trace started with (0: none yet).
+    For a transfer: the source session, its object, its dataset size and its model's sha256.
+    """
+
+    command: str
+    variant: str
+    seed: int
+    backend: str
+    object: str
+    object_spec: str
+    session: str = ""
+    run: str = ""
+    initial: int = 0
+    d: int | None = None
+    a: int | None = None
+    sigma: float | None = None
+    trajectory: str | None = None
+    trajectory_file: str | None = None
+    model_from: str | None = None
+    model_points: int = 0
+    transferred_from: str | None = None
+    source_object: str | None = None
+    source_points: int | None = None
+    source_model_sha256: str | None = None
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "RunInfo":
+        """From a log's or manifest's record; unknown keys are ignored, missing ones take their
+        defaults (logs written by older versions)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        known = {k: v for k, v in data.items() if k in names}
+        for k in ("command", "variant", "backend", "object", "object_spec"):
+            known.setdefault(k, "?")
+        known.setdefault("seed", 0)
+        return cls(**known)
