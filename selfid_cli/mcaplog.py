@@ -114,7 +114,6 @@ class McapLog:
             sid = self._writer.register_schema(schema_name, "jsonschema",
                                                json.dumps(SCHEMAS[schema_name]).encode())
             self._channels[topic] = self._writer.register_channel(topic, "json", sid)
-        self.counts = {"control": 0, "observation": 0}
         self._closed = False
 
     def write(self, topic: str, message: dict, log_time_ns: int | None = None) -> None:
@@ -132,11 +131,9 @@ class McapLog:
     def __call__(self, rec: Record) -> None:
         ns = time.time_ns()
         if isinstance(rec, ControlRecord):
-            self.counts["control"] += 1
             self.write("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
                                     "targets": rec.targets, "clipped": rec.clipped}, ns)
         elif isinstance(rec, ObservationRecord):
-            self.counts["observation"] += 1
             self.write("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}, ns)
             self.write("/pom", {"timestamp": _stamp(ns), "frame_id": self._frame, "pose": _pose_m(rec.z)}, ns)
             if rec.z_true is not None:

@@ -22,3 +22,13 @@ def cli(capsys):
         out, err = capsys.readouterr()
         return exc.value.code, out, err
     return run
+
+
+@pytest.fixture
+def toy():
+    """The toy backend of tests/toybackend.py, registered for the test only."""
+    import toybackend
+    from selfid_cli.plants import registry
+    registry.register(toybackend.TOY)
+    yield toybackend.TOY
+    registry.unregister("toy")

@@ -1,11 +1,11 @@
-"""The core stays pure: no files, devices, terminal, or edge modules."""
+"""The layers hold: the core stays pure, small modules, no backend branches outside plants/."""
 
 import ast
 from pathlib import Path
 
-CORE = Path(__file__).resolve().parent.parent / "selfid_cli" / "core"
-ALLOWED_PREFIXES = ("selfid_cli.core", "numpy", "sklearn", "__future__", "dataclasses",
-                    "typing", "math", "time", "warnings", "types", "enum")
+PKG = Path(__file__).resolve().parent.parent / "selfid_cli"
+CORE = PKG / "core"
+STDLIB_PURE = ("__future__", "dataclasses", "typing", "math", "time", "warnings", "types", "enum")
 FORBIDDEN_CALLS = {"open", "print", "input"}
 
 
@@ -18,11 +18,13 @@ def _imports(tree):
             yield node.module or ""
 
 
-def test_core_imports_only_pure_modules():
+def test_core_imports_only_the_core_numpy_sklearn_and_pure_stdlib():
+    # nothing from plants/, session, logs, report, sweep or the CLI: the plant is reached
+    # through the port in core/plant.py only
     for path in CORE.glob("*.py"):
-        tree = ast.parse(path.read_text())
-        for name in _imports(tree):
-            assert name.startswith(ALLOWED_PREFIXES), f"{path.name} imports {name}"
+        for name in _imports(ast.parse(path.read_text())):
+            ok = name.startswith(("selfid_cli.core", "numpy", "sklearn")) or name.split(".")[0] in STDLIB_PURE
+            assert ok, f"{path.name} imports {name}"
 
 
 def test_core_does_no_io():
@@ -33,7 +35,16 @@ def test_core_does_no_io():
                 assert node.func.id not in FORBIDDEN_CALLS, f"{path.name} calls {node.func.id}()"
 
 
-def test_plant_interface_module_is_pure():
-    tree = ast.parse((CORE / "plant.py").read_text())
-    for name in _imports(tree):
-        assert name.startswith(("numpy", "__future__", "dataclasses", "typing")), name
+def test_the_plant_port_needs_only_numpy():
+    for name in _imports(ast.parse((CORE / "plant.py").read_text())):
+        assert name.split(".")[0] in ("numpy", *STDLIB_PURE), name
+
+
+def test_plants_do_not_reach_into_the_app():
+    # backends know the core's port and their own settings, never sessions, logs or commands
+    for path in (PKG / "plants").rglob("*.py"):
+        for name in _imports(ast.parse(path.read_text())):
+            for edge in ("selfid_cli.app", "selfid_cli.cli", "selfid_cli.session", "selfid_cli.mcaplog",
+                         "selfid_cli.lifecycle", "selfid_cli.sweep", "selfid_cli.report"):
+                assert not name.startswith(edge), f"{path.relative_to(PKG)} imports {name}"
+

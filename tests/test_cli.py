@@ -141,49 +141,52 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp
     assert not (tmp_path / "t").exists()
 
 
-def test_a_killed_trace_leaves_a_session_that_opens_and_a_readable_log(explored, tmp_path):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "trace", "spiral", "--session", str(explored), "-q"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    log = explored / "runs" / "002-trace.mcap"
-    deadline = time.time() + 60
-    n = 0
-    while time.time() < deadline:
-        if log.exists():
-            n = len(read_log(log).get("control", []))
-            if n >= 15:
-                break
-        time.sleep(0.02)
+TESTS = Path(__file__).resolve().parent
+
+
+def _blocking_trace(tmp_path, cli):
+    """An explored session of the toy backend and a `selfid trace` process on it whose plant,
+    after 15 steps, writes a marker and waits: the test signals it at that known point."""
+    s = tmp_path / "toy"
+    code, out, err = cli("explore", "--session", s, "--backend", "toy", "--initial", "8", "-q")
+    assert code == 0, out + err
+    marker = tmp_path / "waiting"
+    cfg = tmp_path / "block.yaml"
+    cfg.write_text(f"backend: toy\ntoy: {{block_after: 15, marker: {marker}}}\n")
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(TESTS)}
+    proc = subprocess.Popen([sys.executable, "-c", "import toybackend; from selfid_cli.cli import main; main()",
+                             "trace", "spiral", "--session", str(s), "--config", str(cfg), "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    deadline = time.time() + 120
+    while not (marker.exists() and marker.read_text()) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    assert marker.exists(), proc.communicate()
+    return s, proc
+
+
+def test_a_killed_trace_leaves_a_session_that_opens_and_a_readable_log(toy, tmp_path, cli):
+    s, proc = _blocking_trace(tmp_path, cli)
     proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert n >= 15, "the trace should have been running"
-    s = Session.open(explored)  # the manifest is intact; the killed run is marked
-    assert s.manifest["runs"][-1]["status"] == "crashed"
-    assert s.load_model() is not None
-    data = read_log(log)
+    proc.communicate()
+    sess = Session.open(s)  # the manifest is intact; the killed run is marked
+    assert sess.manifest["runs"][-1]["status"] == "crashed"
+    assert sess.load_model() is not None
+    data = read_log(s / "runs" / "002-trace.mcap")
     controls, obs = data["control"], data["observation"]
-    assert len(controls) >= n
-    # every executed control's observation is there, except at most the step in flight
-    assert len(obs) in (len(controls), len(controls) + 1)
+    assert len(controls) == 14  # every executed step up to the one in flight
+    assert len(obs) == len(controls) + 1
     assert [c["t"] for c in controls] == list(range(len(controls)))
 
 
-def test_ctrl_c_stops_cleanly_log_finished_session_saved(explored):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "trace", "spiral", "--session", str(explored), "-q"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
-    log = explored / "runs" / "002-trace.mcap"
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        if log.exists() and len(read_log(log).get("control", [])) >= 10:
-            break
-        time.sleep(0.02)
+def test_ctrl_c_stops_cleanly_log_finished_session_saved(toy, tmp_path, cli):
+    s, proc = _blocking_trace(tmp_path, cli)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, out + err
     assert "status    interrupted" in out and "Traceback" not in err
-    s = Session.open(explored)
-    assert s.manifest["runs"][-1]["status"] == "interrupted"
+    sess = Session.open(s)
+    assert sess.manifest["runs"][-1]["status"] == "interrupted"
+    log = s / "runs" / "002-trace.mcap"
     data = read_log(log)
     assert data["summary"][0]["status"] == "interrupted"  # the log was finished
     with open(log, "rb") as f:  # and is a complete MCAP file: the seeking reader opens it

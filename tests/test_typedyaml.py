@@ -67,3 +67,29 @@ def test_base_values_merge_key_by_key():
 def test_missing_file_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="file not found"):
         load_yaml(tmp_path / "nope.yaml")
+
+
+def test_parameters_are_checked_when_made_in_code_too():
+    import dataclasses as dc
+
+    from selfid_cli.config import RunConfig
+    from selfid_cli.core.mpc import MPCParams
+    with pytest.raises(ParamError, match="Q: must be >= 1"):
+        MPCParams(Q=0)
+    with pytest.raises(ParamError, match="sigma: must be >= 0"):
+        dc.replace(MPCParams(), sigma=-1.0)
+    with pytest.raises(ParamError, match="noise: 'var' is not one of"):
+        MPCParams(noise="var")
+    with pytest.raises(ParamError, match="K: expected an integer"):
+        MPCParams(K=2.5)
+    with pytest.raises(ParamError, match="backend: unknown backend 'nope'"):
+        RunConfig(backend="nope")
+    assert MPCParams(sigma=1).sigma == 1.0 and isinstance(MPCParams(sigma=1).sigma, float)
+
+
+def test_yaml_pitfalls_are_caught(tmp_path):
+    with pytest.raises(ConfigError, match="f.yaml:3: duplicate key 'n'"):
+        _build("name: x\nn: 2\nn: 3\n")
+    assert _build("name: x\npair: [1.0e0, 2e3]\n").pair == (1.0, 2000.0)  # YAML 1.2 floats
+    with pytest.raises(ConfigError, match="self-referencing"):
+        _build("name: &a [*a]\n")

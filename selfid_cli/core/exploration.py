@@ -1,6 +1,6 @@
 """Exploratory actions (Sec. IV-A, Alg. 2): random controls and the density-chosen control.
 
-Controls are increments of the actuator targets in action units (see docs/units.md); C is the
+Controls are increments of the actuator targets in action units (docs/sim.md, "Units"); C is the
 control dimension (2 for the Model O). All randomness comes from the ``rng`` passed in.
 """
 

@@ -42,7 +42,7 @@ class HandConfig:
 
 @params
 class ActuatorConfig:
-    """The servos. One action unit is one degree of spool rotation (see docs/units.md)."""
+    """The servos. One action unit is one degree of spool rotation (docs/sim.md, "Units")."""
 
     spool_radius_mm: float = param(6.0, "tendon spool radius on the servo horn: tendon mm per radian", gt=0)
     ticks_per_rev: int = param(4096, "servo resolution, targets are quantized to it (0: no quantization)", ge=0)

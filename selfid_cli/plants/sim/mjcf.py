@@ -2,7 +2,7 @@
 
 Frame: x across the fingers (toward the thumb), y away from the palm, z up toward the camera;
 MuJoCo works in metres, kilograms, seconds. Contact settings follow measurements on this hand
-(shared/reference/NOTES.md): condim 3 with an elliptic cone (condim 4 lost grasps), noslip
+(docs/sim.md): condim 3 with an elliptic cone (condim 4 lost grasps), noslip
 iterations against creep, fixed 1 ms step, no gravity (the object moves in a horizontal plane).
 """
 
