@@ -1,0 +1,43 @@
+"""`selfid report RUNS... --out DIR`: the paper's figures and a summary table, from MCAP logs only.
+
+Every number comes from the logs (see selfid_cli.mcaplog): what a run was (/run), every control
+with its phase (/control), every POM observation (/observation), the reference and error at each
+MPC step (/reference) and the events. A log of a crashed run (no /summary, a torn tail) is still
+read up to its last complete step and reported, marked "incomplete".
+
+Figures (PNG and PDF), in the style of the paper:
+  overlays_<variant>.png     reference (green), executed path (blue), keypoints (red), exploratory
+                             (black x) and adapting (magenta triangles) actions where they happened
+                             (Figs. 1, 4, 8)
+  initial_actions.png        manipulation error and adapting actions vs initial actions (Fig. 9)
+  sigma.png                  adapting actions vs the MPC optimization scale (Fig. 10)
+  transfer_<variant>.png     error and exploratory actions per target object beside the source (Fig. 11)
+Tables: runs.csv (one row per log), summary.csv and summary.md (grouped).
+
+Modules: runs (logs -> Run), tables, style (the look shared by the figures) and figures (one
+module per figure, listed in figures.FIGURES).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from selfid_cli.errors import UserError
+from selfid_cli.report.figures import FIGURES
+from selfid_cli.report.runs import load_run, load_runs
+from selfid_cli.report.tables import summary_rows, write_tables
+
+__all__ = ["load_run", "load_runs", "report", "summary_rows"]
+
+
+def report(inputs: list[str], out_dir: str) -> list[Path]:
+    """Read every log in ``inputs``, write the tables and figures into ``out_dir``; the files written."""
+    runs = load_runs(inputs)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    written = write_tables(runs, out)
+    for figure in FIGURES:
+        written += figure(runs, out).paths
+    return written

@@ -1,0 +1,63 @@
+"""Fig. 9: manipulation error and adapting actions against the number of initial exploratory
+actions, per variant, beside the paper's hardware numbers; initial_actions.png."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from selfid_cli.report.runs import Run
+from selfid_cli.report.style import boxes, level_panels, save
+
+PAPER_ERROR = {10: 0.82, 15: 0.73, 20: 0.52, 25: 0.55, 30: 0.53}   # mean error, mm
+PAPER_ADAPT = {10: 15, 15: 9, 20: 0, 25: 0, 30: 0}                # median adapting actions
+
+
+@dataclasses.dataclass
+class InitialSeries:
+    """One variant, one entry per level of initial actions."""
+
+    errors: list[list[float]]    # the error boxes: mean error of each finished trace
+    error_means: list[float]     # the dashed line over them (nan where none finished)
+    adapt: list[list[int]]       # the adapting boxes: adapting actions of each trace
+
+
+@dataclasses.dataclass
+class InitialActionsFigure:
+    paths: list[Path]
+    levels: list[int]
+    series: dict[str, InitialSeries]
+
+
+def fig_initial(runs: list[Run], out: Path) -> InitialActionsFigure:
+    panels = level_panels(runs, lambda r: r.initial)
+    if panels is None:
+        return InitialActionsFigure([], [], {})
+    levels, variants, colors = panels.levels, panels.variants, panels.colors
+    series = {}
+    for v in variants:
+        errs = [[r.error_mean() for r in panels.cell(v, n) if r.finished and r.error_mean() is not None] for n in levels]
+        series[v] = InitialSeries(errs, [np.mean(e) if e else np.nan for e in errs],
+                                  [[r.adapt_actions for r in panels.cell(v, n)] for n in levels])
+    a1, a2 = panels.axes
+    off = np.linspace(-0.2, 0.2, len(variants)) if len(variants) > 1 else [0.0]
+    x = np.arange(len(levels))
+    width = 0.3 / len(variants) * 2
+    for v, dx in zip(variants, off):
+        s = series[v]
+        boxes(a1, s.errors, x + dx, colors[v], width=width, label=f"{v} (sim)")
+        a1.plot(x + dx, s.error_means, "o--", color=colors[v], ms=3)
+        boxes(a2, s.adapt, x + dx, colors[v], width=width, label=f"{v} (sim)")
+    a1.plot(x, [PAPER_ERROR.get(n, np.nan) for n in levels], "s:", color="black", ms=3, label="paper (hardware), mean")
+    a2.plot(x, [PAPER_ADAPT.get(n, np.nan) for n in levels], "s:", color="black", ms=3,
+            label="paper (hardware), median")
+    for ax, yl in ((a1, "Manipulation error (mm)"), (a2, "# of adapting actions")):
+        ax.set_xticks(x, [str(n) for n in levels])
+        ax.set_xlabel("# of initial actions")
+        ax.set_ylabel(yl)
+        ax.legend(loc="best", frameon=False)
+    a1.set_title("Manipulation error (finished traces)")
+    a2.set_title("Adapting actions")
+    return InitialActionsFigure(save(panels.fig, out, "initial_actions"), levels, series)

@@ -1,0 +1,166 @@
+"""Reading runs from MCAP logs: each log reduced to a Run, what the tables and figures need.
+
+What a run was (command, variant, seed, object, trajectory, initial actions, sigma, transfer
+source) comes from its typed record, ``RunInfo``, in the first /run message; what it did comes
+from /control, /observation, /reference, the events and /summary.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from selfid_cli.core.records import EventKind, Phase, RunStatus
+from selfid_cli.errors import UserError
+from selfid_cli.mcaplog import read_log
+from selfid_cli.runinfo import RunInfo
+
+# Report labels beside the RunStatus values, for logs that do not say how the run ended.
+INCOMPLETE = "incomplete"   # no summary and no failure event: the log was cut short
+UNKNOWN = "unknown"         # a summary without a status
+
+
+@dataclasses.dataclass
+class Run:
+    """One log, reduced to what the figures and tables need."""
+
+    path: Path
+    command: str
+    variant: str
+    seed: int
+    object: str
+    trajectory: str | None
+    initial: int
+    sigma: float | None
+    source_object: str | None
+    status: str                       # a RunStatus value, INCOMPLETE or UNKNOWN
+    complete: bool
+    keypoints: np.ndarray | None     # (T, 2) absolute, mm
+    start: np.ndarray | None          # (2,)
+    z: np.ndarray                     # (n+1, 2) measured POM after each action (row 0 = start)
+    phases: list[str]                 # Phase of action i (z[i] -> z[i+1])
+    U: np.ndarray                     # (n, C) requested controls
+    errors: np.ndarray                # per MPC step, mm
+    errors_true: np.ndarray
+    reached: int
+    total: int
+
+    @property
+    def explore_actions(self) -> int:
+        return self.phases.count(Phase.EXPLORE)
+
+    @property
+    def adapt_actions(self) -> int:
+        return self.phases.count(Phase.ADAPT)
+
+    @property
+    def mpc_steps(self) -> int:
+        return self.phases.count(Phase.MPC)
+
+    @property
+    def reversal_rate(self) -> float | None:
+        """Share of consecutive MPC controls pointing in opposite directions (u_t . u_t-1 < 0):
+        high when the controller dithers in place instead of moving along the path."""
+        idx = [i for i, p in enumerate(self.phases) if p == Phase.MPC]
+        pairs = [(a, b) for a, b in zip(idx, idx[1:]) if b == a + 1]
+        if not pairs:
+            return None
+        return float(np.mean([np.dot(self.U[a], self.U[b]) < 0 for a, b in pairs]))
+
+    @property
+    def finished(self) -> bool:
+        return self.status == RunStatus.FINISHED
+
+    def error_mean(self, true: bool = False) -> float | None:
+        e = self.errors_true if true else self.errors
+        e = e[np.isfinite(e)]
+        return float(e.mean()) if len(e) else None
+
+    def error_max(self, true: bool = False) -> float | None:
+        e = self.errors_true if true else self.errors
+        e = e[np.isfinite(e)]
+        return float(e.max()) if len(e) else None
+
+
+def run_info(run_msg: dict) -> RunInfo:
+    """What the run was, from the first /run message of its log."""
+    info = RunInfo.from_dict(run_msg.get("info", {}))
+    if info.sigma is None:
+        return legacy_run_info(run_msg, info)
+    return info
+
+
+def legacy_run_info(run_msg: dict, info: RunInfo) -> RunInfo:
+    """A log written before /run's info was a whole RunInfo: it lacks command, variant, seed and
+    sigma there. The first three are the /run message's own fields; sigma is read from the
+    configuration snapshot the log carries."""
+    cfg = run_msg.get("info", {}).get("config", {})
+    sigma = cfg.get("algorithm", {}).get("mpc", {}).get("sigma")
+    return dataclasses.replace(info, command=run_msg.get("command", "?"), variant=run_msg.get("variant", "?"),
+                               seed=run_msg.get("seed", 0), sigma=sigma)
+
+
+def _status(summary: list, events: list) -> str:
+    if summary:
+        return summary[-1].get("status", UNKNOWN)
+    failed = next((e for e in events if e["kind"] == EventKind.TRACE_FAILED), None)
+    return failed["data"].get("status", RunStatus.FAILED) if failed else INCOMPLETE
+
+
+def load_run(path: Path) -> Run | None:
+    """A Run from one log; None if the file holds no run at all."""
+    try:
+        data = read_log(path)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read: {exc}") from None
+    if not data.get("run"):
+        return None
+    info = run_info(data["run"][0])
+    controls = data.get("control", [])
+    obs = data.get("observation", [])
+    z = np.array([o["z_mm"][:2] for o in obs]) if obs else np.zeros((0, 2))
+    # a torn log can end between a control and its observation: keep whole steps only
+    phases = [c["phase"] for c in controls][: max(len(obs) - 1, 0)]
+    U = np.array([c["u"] for c in controls][: len(phases)]) if phases else np.zeros((0, 2))
+    refs = data.get("reference", [])
+    errors = np.array([r["error_mm"] for r in refs], dtype=float)
+    errors_true = np.array([np.nan if r.get("error_true_mm") is None else r["error_true_mm"] for r in refs], dtype=float)
+    events = data.get("event", [])
+    started = next((e for e in events if e["kind"] == EventKind.TRACE_STARTED), None)
+    keypoints = np.array(started["data"]["keypoints"])[:, :2] if started else None
+    start = np.array(started["data"]["start"][:2]) if started else (z[0] if len(z) else None)
+    reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
+    summary = data.get("summary", [])
+    return Run(path=path, command=info.command, variant=info.variant, seed=info.seed, object=info.object,
+               trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
+               source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
+               keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,
+               reached=reached, total=0 if keypoints is None else len(keypoints))
+
+
+def find_logs(inputs: list[str]) -> list[Path]:
+    """Every .mcap log named or under a named folder, each once, sorted."""
+    paths: list[Path] = []
+    for item in inputs:
+        p = Path(item)
+        if p.is_file():
+            if p.suffix != ".mcap":
+                raise UserError(f"{p}: not an MCAP log (expected a .mcap file, a session or a sweep folder)")
+            paths.append(p)
+        elif p.is_dir():
+            found = sorted(p.rglob("*.mcap"))
+            if not found:
+                raise UserError(f"{p}: no MCAP logs in this folder")
+            paths.extend(found)
+        else:
+            raise UserError(f"{p}: no such file or folder")
+    return sorted(dict.fromkeys(paths))
+
+
+def load_runs(inputs: list[str]) -> list[Run]:
+    runs = [r for r in (load_run(p) for p in find_logs(inputs)) if r is not None]
+    if not runs:
+        raise UserError("no runs in the given logs")
+    return runs

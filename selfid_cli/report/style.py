@@ -1,0 +1,92 @@
+"""How the figures look, in the style of the paper: matplotlib settings, colours, the paper's order
+of objects, box plots, saving (PNG and PDF), and the two-panel figure of runs against a level
+(Figs. 9 and 10)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from selfid_cli.report.runs import Run
+
+BLUE = (0.28235, 0.52157, 0.92941)     # the paper's mycolor1
+GREEN = (0.23529, 0.72941, 0.32941)    # mycolor2
+VARIANT_PALETTE = [BLUE, (0.85, 0.45, 0.1), (0.5, 0.5, 0.5), (0.6, 0.2, 0.7)]
+OBJECT_ORDER = ["pill_bottle", "mustard_bottle", "apple", "orange_cube", "toy_airplane"]  # objects #1-#5
+
+
+def pyplot():
+    """matplotlib.pyplot, headless, with the paper's fonts and grid."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 7,
+                         "xtick.labelsize": 7, "ytick.labelsize": 7, "axes.grid": True, "grid.color": "0.9",
+                         "axes.spines.top": False, "axes.spines.right": False})
+    return plt
+
+
+def save(fig, out: Path, name: str, tight: bool = True) -> list[Path]:
+    """Lay out, write PNG and PDF, close the figure."""
+    import matplotlib.pyplot as plt
+    if tight:
+        fig.tight_layout()
+    paths = [out / f"{name}.png", out / f"{name}.pdf"]
+    fig.savefig(paths[0], dpi=150, bbox_inches="tight")
+    fig.savefig(paths[1], bbox_inches="tight")
+    plt.close(fig)
+    return paths
+
+
+def object_key(name: str) -> tuple:
+    """Sort key: the paper's objects in its order, then any other by name."""
+    return (OBJECT_ORDER.index(name), name) if name in OBJECT_ORDER else (len(OBJECT_ORDER), name)
+
+
+def variant_colors(variants: list[str]) -> dict[str, tuple]:
+    return {v: VARIANT_PALETTE[i % len(VARIANT_PALETTE)] for i, v in enumerate(variants)}
+
+
+def boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None) -> None:
+    """One box per group at its position; an empty group keeps its place, drawn as nothing."""
+    if not any(len(g) for g in groups):
+        return
+    data = [g if len(g) else [np.nan] for g in groups]
+    bp = ax.boxplot(data, positions=positions, widths=width, patch_artist=False, showfliers=True,
+                    boxprops={"color": color}, whiskerprops={"color": color, "ls": "--"}, capprops={"color": color},
+                    medianprops={"color": color}, flierprops={"marker": "+", "markeredgecolor": "red", "ms": 4})
+    if label:
+        bp["boxes"][0].set_label(label)
+
+
+@dataclasses.dataclass
+class LevelPanels:
+    """Traces grouped by variant and by the level of one setting, and the 1x2 figure to draw them on."""
+
+    runs: list[Run]
+    level: Callable[[Run], Any]
+    levels: list
+    variants: list[str]
+    colors: dict[str, tuple]
+    fig: Any
+    axes: tuple
+
+    def cell(self, variant: str, level) -> list[Run]:
+        """The runs of one variant at one level, in log order."""
+        return [r for r in self.runs if r.variant == variant and self.level(r) == level]
+
+
+def level_panels(runs: list[Run], level: Callable[[Run], Any]) -> LevelPanels | None:
+    """The traces that have a level (``level(run)`` not None), on a new 1x2 figure; None when they
+    span fewer than two levels, as there is nothing to compare."""
+    rs = [r for r in runs if r.command == "trace" and r.keypoints is not None and level(r) is not None]
+    levels = sorted({level(r) for r in rs})
+    if len(levels) < 2:
+        return None
+    variants = sorted({r.variant for r in rs})
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
+    return LevelPanels(rs, level, levels, variants, variant_colors(variants), fig, tuple(axes))
