@@ -1,14 +1,22 @@
 """`selfid sweep` (parallel, resumable) and `selfid report` (figures and tables from logs only)."""
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from selfid_cli.cli import main
-
-
+from selfid_cli.core.records import Phase, RunStatus
+from selfid_cli.mcaplog import read_log
+from selfid_cli.report import load_run, load_runs, summary_rows
+from selfid_cli.report.figures.initial_actions import fig_initial
+from selfid_cli.report.figures.overlays import fig_overlays
+from selfid_cli.report.figures.sigma import fig_sigma
+from selfid_cli.report.figures.transfer import fig_transfer
+from selfid_cli.report.tables import run_row
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +83,116 @@ def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, cli
     assert any(",incomplete," in r or ",False," in r for r in rows[1:])  # the cut log is there, marked
     table = (out / "summary.md").read_text()
     assert "| default | trace | 6 |" in table and "| default | transfer | 0 |" in table
+
+
+def test_fresh_logs_carry_sigma_in_their_run_info(swept):
+    d, _ = swept
+    for path in sorted((d / "out").rglob("*.mcap")):
+        info = read_log(path)["run"][0]["info"]
+        assert info["sigma"] is not None and load_run(path).sigma == info["sigma"], path
+
+
+@pytest.fixture(scope="module")
+def varied(swept):
+    """The swept runs, and a copy of them as a second variant, with adapting actions added (the
+    tiny sweep adapts none) and two traces of the copy not finished, so that the figure checks
+    below cannot pass on zeros alone."""
+    d, _ = swept
+    runs = load_runs([str(d / "out")])
+    out = [dataclasses.replace(r, phases=r.phases + [Phase.ADAPT] * i) for i, r in enumerate(runs)]
+    out += [dataclasses.replace(r, variant="paper", phases=r.phases + [Phase.ADAPT] * (2 * i + 1),
+                                status=RunStatus.STEP_BUDGET if i < 2 else r.status) for i, r in enumerate(runs)]
+    return out
+
+
+def _pooled(rows, key, weight):
+    """The mean over the runs behind several summary rows, from each row's mean and count; None
+    when no run counts."""
+    rows = [row for row in rows if row[weight]]
+    if not rows:
+        return None
+    return pytest.approx(sum(row[key] * row[weight] for row in rows) / sum(row[weight] for row in rows), rel=1e-12)
+
+
+def _plotted(v):
+    """A plotted value as the table has it: nan (nothing to plot) is None there."""
+    return None if np.isnan(v) else v
+
+
+def _cells(fig, rows, key):
+    """(variant's series, point index, the summary rows behind that point) for every point: the
+    figure pools the rows of the other setting at each level."""
+    for variant, s in fig.series.items():
+        for i, level in enumerate(fig.levels):
+            yield s, i, [row for row in rows if row["kind"] == "trace" and row["variant"] == variant
+                         and row[key] == level]
+
+
+def test_initial_actions_figure_plots_the_summary_of_each_level(varied, tmp_path):
+    fig = fig_initial(varied, tmp_path)
+    rows = summary_rows(varied)
+    assert fig.levels == [6, 8] and sorted(fig.series) == ["default", "paper"]
+    assert any(row["finished"] < row["runs"] for row in rows)
+    for s, i, cell in _cells(fig, rows, "initial"):
+        assert len(cell) == 2
+        assert len(s.errors[i]) == sum(row["finished"] for row in cell)
+        assert _plotted(s.error_means[i]) == _pooled(cell, "error_mean_mm", "finished")
+        assert len(s.adapt[i]) == sum(row["runs"] for row in cell)
+        assert np.mean(s.adapt[i]) == _pooled(cell, "adapt_mean", "runs")
+    assert [p.name for p in fig.paths] == ["initial_actions.png", "initial_actions.pdf"]
+    assert all(p.stat().st_size > 1000 for p in fig.paths)
+
+
+def test_sigma_figure_bars_are_the_summary_adapting_means(varied, tmp_path):
+    fig = fig_sigma(varied, tmp_path)
+    rows = summary_rows(varied)
+    assert fig.levels == [0.05, 0.1] and sorted(fig.series) == ["default", "paper"]
+    for s, i, cell in _cells(fig, rows, "sigma"):
+        assert len(cell) == 2 and cell[0]["adapt_mean"] != cell[1]["adapt_mean"]
+        assert s.adapt_mean[i] == _pooled(cell, "adapt_mean", "runs")
+        assert _plotted(s.error_mean[i]) == _pooled(cell, "error_mean_mm", "finished")
+        assert s.share_finished[i] == sum(row["finished"] for row in cell) / sum(row["runs"] for row in cell)
+    assert [p.name for p in fig.paths] == ["sigma.png", "sigma.pdf"]
+
+
+def test_transfer_figure_boxes_hold_the_summarised_runs(varied, tmp_path):
+    fig = fig_transfer(varied, tmp_path)
+    rows = summary_rows(varied)
+    assert [p.variant for p in fig.panels] == ["default", "paper"]
+    assert [p.name for p in fig.paths] == [f"transfer_{v}.{e}" for v in ("default", "paper") for e in ("png", "pdf")]
+    for p in fig.panels:
+        assert p.source_object == "orange_cube" and p.targets == ["pill_bottle"]
+        (target,) = [row for row in rows if row["variant"] == p.variant and row["kind"] == "transfer"]
+        errors = sum(p.target_errors, [])
+        explored = sum(p.target_explored, [])
+        assert (p.finished, p.total) == (len(errors), len(explored)) == (target["finished"], target["runs"])
+        assert np.mean(errors) == pytest.approx(target["error_mean_mm"], rel=1e-12)
+        assert np.mean(explored) == pytest.approx(target["explore_mean"] + target["adapt_mean"], rel=1e-12)
+        source = [row for row in rows if row["variant"] == p.variant and row["kind"] == "trace"
+                  and row["initial"] == p.source_initial]
+        assert len(p.source_errors) == sum(row["finished"] for row in source) > 0
+        assert len(p.source_explored) == sum(row["runs"] for row in source)
+        assert np.mean(p.source_errors) == _pooled(source, "error_mean_mm", "finished")
+        assert np.mean(p.source_explored) == pytest.approx(
+            sum((row["explore_mean"] + row["adapt_mean"]) * row["runs"] for row in source) / len(p.source_explored))
+
+
+def test_overlays_draw_one_run_per_cell_with_the_actions_the_table_counts(swept, tmp_path):
+    d, _ = swept
+    runs = load_runs([str(d / "out")])
+    fig = fig_overlays(runs, tmp_path)
+    assert [g.name for g in fig.grids] == ["overlays_default", "overlays_default_transfer"]
+    assert [p.name for p in fig.paths] == [f"{g.name}.{e}" for g in fig.grids for e in ("png", "pdf")]
+    rows = [run_row(r) for r in runs]
+    for grid in fig.grids:
+        traced = [row for row in rows if row["keypoints_total"] and row["variant"] == grid.variant
+                  and (row["command"] == "transfer") == (grid.kind == "transfer")]
+        assert set(grid.cells) == {(row["object"], row["trajectory"]) for row in traced}
+        for o in grid.cells.values():
+            (row,) = [row for row in rows if row["log"] == str(o.run.path)]
+            assert len(o.exploratory) == row["explore_actions"] and len(o.adapting) == row["adapt_actions"]
+            assert len(o.reference) == row["keypoints_total"] + 1
+            assert o.executed is not None and len(o.executed) == row["mpc_steps"] + row["adapt_actions"] + 1
 
 
 @pytest.mark.parametrize("body, needle", [
