@@ -36,3 +36,44 @@ physics:
   noslip_iterations: 10
 noise:
   pom_std_mm: 0.1
+# The profile: 'ideal' is the hand above with 0.1 mm Gaussian noise on the POM; 'hardware' adds
+# the real Model O's difficulties below, each effect on its own switch (docs/sim.md, "The
+# hardware profile", gives each magnitude's source and plausible range).
+profile: ideal
+effects:
+  camera:                     # 1. the POM measured by a rendered camera and the real tag tracker
+    enabled: true
+    width: 1024               # the paper's camera: 1024 x 512
+    height: 512
+    fx: 760.0                 # px: a 68 degree horizontal field of view, an ordinary USB webcam
+    distance_mm: 350.0        # camera to the tag plane
+    tag_size_mm: 25.0
+    noise_std: 3.0            # exposure noise, gray levels
+    blur_px: 0.8              # optical blur, Gaussian sigma
+    contrast: 0.8
+    supersample: 2
+    roi_px: 96
+    frames_per_observation: 3
+    max_retry_frames: 10
+    quad_decimate: 2.0
+    min_decision_margin: 20.0
+  calibration:                # 2. no hand-eye calibration: the camera mounted a little off
+    enabled: true
+    tilt_deg: 3.0
+    yaw_deg: 5.0
+    distance_mm: 20.0
+    offset_mm: 15.0
+  servo:                      # 3. XM430 backlash (e-Manual: 15 arcmin) and position-loop deadband
+    enabled: true
+    backlash_units: 0.25
+    deadband_units: 0.2
+  friction:                   # 4. Coulomb friction along the tendons and in the joints
+    enabled: true
+    tendon_N: 3.0
+    joint_Nm: 0.004
+  regrasp:                    # 5. a new grasp each run
+    enabled: true
+    offset_mm: 3.0
+    angle_deg: 10.0
+    preload_units: 8.0
+events: []                    # 6. scripted disturbances, e.g. configs/scenarios/bump.yaml

@@ -58,10 +58,12 @@ def _check_seed(seed: int) -> None:
         raise UserError(f"--seed must be >= 0, got {seed}")
 
 
-def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef) -> dict:
+def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict:
+    """What a session is: backend, dimensions, object, variant, and its seed (what stays put
+    between its runs, e.g. a simulated camera's mounting, is drawn from it)."""
     return {"backend": cfg.backend, "control_dim": registry.get(cfg.backend).control_dim,
             "pom_dims": cfg.algorithm.model.pom_dims, "object": obj.name, "object_spec": obj.spec,
-            "variant": cfg.variant}
+            "variant": cfg.variant, "seed": seed}
 
 
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw) -> RunInfo:
@@ -91,7 +93,7 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
     else:
         _new_folder(session_dir, "a new session")
         ref = _check_object(cfg, obj)
-        create = _setup(cfg, ref)
+        create = _setup(cfg, ref, seed)
     return RunPlan("explore", Path(session_dir), cfg, ref, seed, _info("explore", cfg, ref, seed, initial=initial, d=d, a=a),
                    explore=initial, create=create)
 
@@ -125,7 +127,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
         ref = _check_object(cfg, obj)
         if initial < 2:
             raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
-        setup = _setup(cfg, ref)
+        setup = _setup(cfg, ref, seed)
         model_from = None
     info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
                  model_from=model_from)
@@ -160,7 +162,7 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
                  model_points=provenance["source_points"], transferred_from=provenance["transferred_from"],
                  source_object=provenance["source_object"], source_points=provenance["source_points"],
                  source_model_sha256=sha)
-    return RunPlan("transfer", Path(session_dir), cfg, ref, seed, info, trajectory=traj, create=_setup(cfg, ref),
+    return RunPlan("transfer", Path(session_dir), cfg, ref, seed, info, trajectory=traj, create=_setup(cfg, ref, seed),
                    provenance=provenance, start_from=(dataset, model))
 
 

@@ -127,7 +127,8 @@ class CommandRun:
             self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
                               {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
             try:
-                self.plant = registry.make_plant(plan.cfg.backend, plan.cfg.plant, plan.obj.spec, plant_seed)
+                self.plant = registry.make_plant(plan.cfg.backend, plan.cfg.plant, plan.obj.spec, plant_seed,
+                                                 int(self.session.setup.get("seed", 0)))
             except PlantFault as exc:  # e.g. the start grasp did not hold
                 self.setup_failure = exc
                 status, _ = settle_status(None, exc)

@@ -132,7 +132,7 @@ def run(obj: str, backend: str | None, config: str | None, steps: int, rays: int
     cfg = load_run_config(config, None, backend)
     ref = registry.get(cfg.backend).check_object(cfg.plant, obj)  # a bad object fails here, before anything runs
     l = cfg.algorithm.exploration.l
-    plant = registry.make_plant(cfg.backend, cfg.plant, ref.spec, np.random.SeedSequence(seed))
+    plant = registry.make_plant(cfg.backend, cfg.plant, ref.spec, np.random.SeedSequence(seed), seed)
     with plant:
         if progress:
             from rich.progress import Progress

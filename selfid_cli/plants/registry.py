@@ -6,7 +6,7 @@ shipped ones (``sim``, ``hardware``) register themselves from their packages; an
 a third hand, a test's toy plant -- registers with one call::
 
     registry.register(Backend(name="toy", summary="a linear plant", config_type=ToyConfig,
-                              build=lambda cfg, obj, seed: ToyPlant(cfg, seed), control_dim=2))
+                              build=lambda cfg, obj, seed, session_seed: ToyPlant(cfg, seed), control_dim=2))
 
 and is then selectable everywhere: ``--backend toy``, ``backend: toy`` in a config file or an
 experiment, sessions, sweeps, `plant check`. No module outside ``plants/`` branches on a
@@ -45,7 +45,9 @@ class Backend:
         the backend overrides them, or names a file holding them).
     config_file: the shipped file (name in configs/) with its default settings; None: the
         dataclass defaults.
-    build(config, object spec, seed) -> Plant: the plant holding the object, seeded.
+    build(config, object spec, seed, session_seed) -> Plant: the plant holding the object; ``seed``
+        (a SeedSequence) is the run's randomness, ``session_seed`` (an int) the session's, for
+        what stays put between runs of a session (a simulated camera's mounting).
     check_object(config, spec) -> ObjectRef: validate an object before anything runs (UserError);
         backends that cannot know the object (a real hand) take the spec as its name.
     control_dim: C, the number of controls.
@@ -54,7 +56,7 @@ class Backend:
     name: str
     summary: str
     config_type: type
-    build: Callable[[Any, str, np.random.SeedSequence], Plant]
+    build: Callable[[Any, str, np.random.SeedSequence, int], Plant]
     control_dim: int
     config_file: str | None = None
     check_object: Callable[[Any, str], ObjectRef] = _object_is_a_label
@@ -121,6 +123,7 @@ def load_section(backend: Backend, doc: Any, value: Any, path: tuple) -> Any:
     return build(backend.config_type, doc, value if value is not None else {}, path, base=backend.default_config())
 
 
-def make_plant(backend_name: str, config: Any, object_spec: str, seed: np.random.SeedSequence) -> Plant:
+def make_plant(backend_name: str, config: Any, object_spec: str, seed: np.random.SeedSequence,
+               session_seed: int = 0) -> Plant:
     """The plant of a registered backend holding ``object_spec``."""
-    return get(backend_name).build(config, object_spec, seed)
+    return get(backend_name).build(config, object_spec, seed, session_seed)

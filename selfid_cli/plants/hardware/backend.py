@@ -11,7 +11,7 @@ from selfid_cli.plants.hardware.config import HardwareConfig
 from selfid_cli.plants.registry import Backend, register
 
 
-def _build(config: HardwareConfig, object_spec: str, seed: np.random.SeedSequence) -> Plant:
+def _build(config: HardwareConfig, object_spec: str, seed: np.random.SeedSequence, session_seed: int) -> Plant:
     from selfid_cli.plants.hardware.plant import HardwarePlant
     return HardwarePlant(config)
 

@@ -13,6 +13,7 @@ shared/reference/NOTES.md): ``detector()`` creates it once and keeps it.
 from __future__ import annotations
 
 import dataclasses
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -49,6 +50,17 @@ class TagSighting:
     hamming: int
 
 
+@runtime_checkable
+class RegionSource(Protocol):
+    """A frame source that can deliver just the part of the frame the tracker will look at
+    (the simulated camera renders only that): ``read_region()`` returns the crop, (h, w) uint8,
+    and the pixel of the full frame at its top-left corner (x0, y0)."""
+
+    description: str
+
+    def read_region(self) -> tuple[np.ndarray, tuple[int, int]]: ...
+
+
 class TagTracker:
     def __init__(self, cfg: TrackerConfig, cam: CameraConfig, source: FrameSource):
         self.cfg = cfg
@@ -63,26 +75,34 @@ class TagTracker:
                                                      cv2.CV_16SC2)
         self.detector = detector(cfg)
 
-    def sight(self, frame: np.ndarray) -> TagSighting | None:
-        """The POM tag in one frame, or None if it is absent or ambiguous."""
-        if frame.shape[:2] != (self.cam.height, self.cam.width):
+    def sight(self, frame: np.ndarray, origin: tuple[int, int] | None = None) -> TagSighting | None:
+        """The POM tag in one frame, or None if it is absent or ambiguous.
+
+        ``origin``: the frame is a crop of the camera's image whose top-left pixel is (x0, y0)
+        (undistorted cameras only); positions come out in the full image's pixels."""
+        x0, y0 = origin if origin is not None else (0, 0)
+        if origin is not None:
+            if self._maps is not None:
+                raise PlantFault("a cropped frame cannot be undistorted: give full frames for a camera with distortion")
+        elif frame.shape[:2] != (self.cam.height, self.cam.width):
             raise PlantFault(f"{getattr(self.source, 'description', 'camera')} delivers {frame.shape[1]}x{frame.shape[0]} "
                              f"frames, the intrinsics in camera: are for {self.cam.width}x{self.cam.height}")
-        if self._maps is not None:
+        if self._maps is not None and origin is None:
             import cv2
             frame = cv2.remap(frame, self._maps[0], self._maps[1], cv2.INTER_LINEAR)
         # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
         # principal point in its convention, and report centres and corners in OpenCV's
         dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
-                                    camera_params=(self.cam.fx, self.cam.fy, self.cam.cx + 0.5, self.cam.cy + 0.5),
+                                    camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5, self.cam.cy - y0 + 0.5),
                                     tag_size=self.cfg.tag_size_mm / 1000.0)
         mine = [d for d in dets if d.tag_id == self.cfg.tag_id and d.hamming <= self.cfg.max_hamming
                 and d.decision_margin >= self.cfg.min_decision_margin]
         if len(mine) != 1:
             return None  # absent, or two tags with the POM's id: ambiguous
         d = mine[0]
-        return TagSighting(center_px=np.asarray(d.center, dtype=float) - 0.5,
-                           corners_px=np.asarray(d.corners, dtype=float) - 0.5,
+        shift = np.array([x0, y0], dtype=float) - 0.5
+        return TagSighting(center_px=np.asarray(d.center, dtype=float) + shift,
+                           corners_px=np.asarray(d.corners, dtype=float) + shift,
                            position_mm=np.asarray(d.pose_t, dtype=float).ravel() * 1000.0,
                            rotation=np.asarray(d.pose_R, dtype=float), decision_margin=float(d.decision_margin),
                            hamming=int(d.hamming))
@@ -99,7 +119,11 @@ class TagTracker:
                 raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
                                  f"{tried} frames from {self.source.description}")
             tried += 1
-            s = self.sight(self.source.read())
+            if isinstance(self.source, RegionSource):
+                crop, origin = self.source.read_region()
+                s = self.sight(crop, origin)
+            else:
+                s = self.sight(self.source.read())
             if s is not None:
                 got.append(s.position_mm)
         return np.mean(got, axis=0)

@@ -12,10 +12,10 @@ from selfid_cli.plants.registry import Backend, ObjectRef, register
 from selfid_cli.plants.sim.config import SimConfig
 
 
-def _build(config: SimConfig, object_spec: str, seed: np.random.SeedSequence) -> Plant:
+def _build(config: SimConfig, object_spec: str, seed: np.random.SeedSequence, session_seed: int) -> Plant:
     from selfid_cli.plants.sim.objects import load_object
     from selfid_cli.plants.sim.plant import SimPlant
-    return SimPlant(config, load_object(object_spec), seed=seed)
+    return SimPlant(config, load_object(object_spec), seed=seed, session_seed=session_seed)
 
 
 def _check_object(config: Any, spec: str) -> ObjectRef:

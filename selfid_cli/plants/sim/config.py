@@ -12,7 +12,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from typing import Literal
+
 from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.plants.sim.profile import Effects, Event
 
 
 @params
@@ -91,11 +94,19 @@ class SimConfig:
     actuator: ActuatorConfig = param(default_factory=ActuatorConfig, help="servos and tendons")
     grasp: GraspConfig = param(default_factory=GraspConfig, help="the start grasp")
     physics: PhysicsConfig = param(default_factory=PhysicsConfig, help="MuJoCo settings")
-    noise: NoiseConfig = param(default_factory=NoiseConfig, help="measurement noise")
+    noise: NoiseConfig = param(default_factory=NoiseConfig, help="measurement noise (when the camera is not simulated)")
+    profile: Literal["ideal", "hardware"] = param(
+        "ideal", "ideal: the hand as designed; hardware: with the real hand's difficulties (effects)")
+    effects: Effects = param(default_factory=Effects, help="the hardware profile's effects, each with its switch")
+    events: tuple[Event, ...] = param((), "scripted disturbances (bumps, friction or spring changes) at given steps")
 
     def __post_init__(self) -> None:
         if self.hand.palm_y_mm >= self.hand.grasp_y_mm:
             raise ParamError("hand", "palm_y_mm must be below grasp_y_mm")
+
+    def on(self, effect: str) -> bool:
+        """Does ``effect`` (camera, calibration, servo, friction, regrasp) apply in this run?"""
+        return self.profile == "hardware" and getattr(self.effects, effect).enabled
 
 
 def load_sim_config() -> SimConfig:

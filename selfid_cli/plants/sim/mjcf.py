@@ -45,11 +45,21 @@ def _shape_geom(shape: ShapeConfig, index: int, mass: float, rgba: str) -> tuple
     return asset, f'<geom {common} type="mesh" mesh="objmesh{index}"/>'
 
 
-def _finger(cfg: SimConfig, name: str, x_mm: float, axis_sign: int, mult: int) -> str:
+def _friction(value: float) -> str:
+    # MuJoCo's friction loss is a soft constraint: with its default impedance a loaded joint
+    # creeps on at ~1e-2 rad/s and a step never settles; a near-hard impedance stops the creep
+    # (velocities below the settle threshold within ~250 physics steps)
+    if value <= 0:
+        return ""
+    return f' frictionloss="{_f(value)}" solreffriction="0.002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"'
+
+
+
+def _finger(cfg: SimConfig, name: str, x_mm: float, axis_sign: int, mult: int, joint_friction_Nm: float = 0.0) -> str:
     f = cfg.hand.finger
     L1, L2, r = f.proximal_length_mm / 1000, f.distal_length_mm / 1000, f.link_radius_mm / 1000
     joint = (f'axis="0 0 {axis_sign}" springref="{_f(f.spring_rest_rad)}" range="0 {_f(f.joint_max_rad)}" '
-             f'armature="1e-5"')
+             f'armature="1e-5"{_friction(joint_friction_Nm * mult)}')
     return f"""
     <body name="{name}1" pos="{_f(x_mm / 1000)} 0 0">
       <joint name="{name}1" {joint} stiffness="{_f(f.spring_proximal_Nm_per_rad * mult)}" damping="{_f(f.joint_damping_Nms_per_rad * mult)}"/>
@@ -61,8 +71,12 @@ def _finger(cfg: SimConfig, name: str, x_mm: float, axis_sign: int, mult: int) -
     </body>"""
 
 
-def build_mjcf(cfg: SimConfig, obj: ObjectConfig) -> str:
-    """The MJCF text of the hand holding ``obj`` at its placement (before the grasp closes)."""
+def build_mjcf(cfg: SimConfig, obj: ObjectConfig, placement: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
+    """The MJCF text of the hand holding ``obj`` at its placement (before the grasp closes).
+
+    ``placement``: (dx mm, dy mm, angle rad) off the nominal placement, where a person handed it
+    in (the hardware profile's new grasp each run). Friction along the tendons and in the joints
+    comes from the hardware profile's friction effect when it applies."""
     hand, act, ph = cfg.hand, cfg.actuator, cfg.physics
     f = hand.finger
     mult = hand.coupled_fingers
@@ -79,6 +93,12 @@ def build_mjcf(cfg: SimConfig, obj: ObjectConfig) -> str:
     kp_b = act.stiffness_N_per_mm * 1000
     ctrl_max = act.target_max_units * act.mm_per_unit / 1000
     palm_half = max(half - f.link_radius_mm - 3.0, 1.0) / 1000
+    fr = cfg.effects.friction
+    tendon_N, joint_Nm = (fr.tendon_N, fr.joint_Nm) if cfg.on("friction") else (0.0, 0.0)
+    dx, dy, angle = placement
+    pose = f'pos="{_f(dx / 1000)} {_f(place_y + dy / 1000)} 0"' if (dx, dy) != (0.0, 0.0) else f'pos="0 {_f(place_y)} 0"'
+    if angle != 0.0:
+        pose += f' quat="{_f(math.cos(angle / 2))} 0 0 {_f(math.sin(angle / 2))}"'
     return f"""<mujoco model="selfid_model_o_planar">
   <compiler angle="radian"/>
   <option timestep="{_f(ph.timestep_s)}" gravity="0 0 0" integrator="implicitfast" cone="elliptic"
@@ -89,9 +109,9 @@ def build_mjcf(cfg: SimConfig, obj: ObjectConfig) -> str:
   <asset>{"".join(assets)}</asset>
   <worldbody>
     <geom name="palm" type="box" pos="0 {_f(hand.palm_y_mm / 1000 - 0.005)} 0" size="{_f(palm_half)} 0.005 0.02" rgba=".5 .5 .5 1"/>
-    {_finger(cfg, "A", -half, -1, mult)}
-    {_finger(cfg, "B", half, 1, 1)}
-    <body name="object" pos="0 {_f(place_y)} 0">
+    {_finger(cfg, "A", -half, -1, mult, joint_Nm)}
+    {_finger(cfg, "B", half, 1, 1, joint_Nm)}
+    <body name="object" {pose}>
       <joint name="obj_x" type="slide" axis="1 0 0" damping="0.5"/>
       <joint name="obj_y" type="slide" axis="0 1 0" damping="0.5"/>
       <joint name="obj_rot" type="hinge" axis="0 0 1" damping="0.0005"/>
@@ -106,8 +126,8 @@ def build_mjcf(cfg: SimConfig, obj: ObjectConfig) -> str:
   </contact>
   <equality><weld name="hand_in" body1="object"/></equality>
   <tendon>
-    <fixed name="tendonA"><joint joint="A1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="A2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
-    <fixed name="tendonB"><joint joint="B1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="B2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
+    <fixed name="tendonA"{_friction(tendon_N * mult)}><joint joint="A1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="A2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
+    <fixed name="tendonB"{_friction(tendon_N)}><joint joint="B1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="B2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
   </tendon>
   <actuator>
     <position name="servoA" tendon="tendonA" kp="{_f(kp_a)}" dampratio="1" forcelimited="true"

@@ -5,19 +5,29 @@ their range and quantized to servo ticks; MuJoCo then runs until every joint vel
 ``physics.settle_velocity`` (checked every ``settle_chunk`` steps, capped at ``max_settle_steps``).
 The measured POM is the true one plus Gaussian noise from the plant's own seeded Generator; the
 true POM is reported beside it and never used by the algorithms.
+
+With ``sim.profile: hardware`` the real hand's difficulties apply, each effect on its own switch
+(``sim.effects``, selfid_cli/plants/sim/profile.py): the POM measured by a rendered camera and the
+real tag tracker, in the frame of a camera mounted a little off (both reported in that frame);
+servo backlash and deadband on the spools; tendon and joint friction; a new grasp every run;
+and scripted events (``sim.events``: bumps, friction and spring changes) at given steps.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
 
 from selfid_cli.core.plant import GraspLost, Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.plants.sim.camera import Rig, SimCamera
 from selfid_cli.plants.sim.config import SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
+from selfid_cli.plants.sim.profile import Event
+from selfid_cli.plants.sim.servo import ServoPlay
 
 FINGER_NAMES = ("finger A (the two coupled fingers)", "finger B (the thumb)")
 
@@ -28,20 +38,35 @@ class SimState:
 
     data: mujoco.MjData
     targets: np.ndarray
+    spools: np.ndarray | None
+    steps: int
 
 
 class SimPlant(PlantBase):
-    """The planar Model O in MuJoCo holding one object. ``seed`` seeds the measurement noise."""
+    """The planar Model O in MuJoCo holding one object.
+
+    ``seed`` seeds this run's randomness (measurement noise, camera noise, the grasp);
+    ``session_seed`` the session's (where the camera hangs: it does not move between runs)."""
 
     control_dim = 2
 
-    def __init__(self, cfg: SimConfig, obj: ObjectConfig, seed: int | np.random.SeedSequence = 0):
+    def __init__(self, cfg: SimConfig, obj: ObjectConfig, seed: int | np.random.SeedSequence = 0,
+                 session_seed: int = 0):
         self.cfg = cfg
         self.obj = obj
-        self.xml = build_mjcf(cfg, obj)
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        self._rng = np.random.default_rng(ss)  # the measurement noise (the ideal profile's only randomness)
+        grasp_ss, camera_ss = ss.spawn(2)
+        placement, preload = (0.0, 0.0, 0.0), cfg.grasp.preload_units
+        if cfg.on("regrasp"):
+            g, re = np.random.default_rng(grasp_ss), cfg.effects.regrasp
+            placement = (float(g.uniform(-re.offset_mm, re.offset_mm)), float(g.uniform(-re.offset_mm, re.offset_mm)),
+                         math.radians(g.uniform(-re.angle_deg, re.angle_deg)))
+            preload = max(0.0, preload + float(g.uniform(-re.preload_units, re.preload_units)))
+        self.placement = placement
+        self.xml = build_mjcf(cfg, obj, placement)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
-        self._rng = np.random.default_rng(seed)
         m = self.model
         self._obj_body = m.body("object").id
         self._finger_bodies = (
@@ -55,7 +80,25 @@ class SimPlant(PlantBase):
         self._targets = np.zeros(2)
         self._force6 = np.zeros(6)
         self.last_settle_steps = 0
-        self._grasp()
+        self._steps = 0
+        self._events: dict[int, list[Event]] = {}
+        for ev in cfg.events:
+            self._events.setdefault(ev.at_step, []).append(ev)
+        self._play = (ServoPlay(cfg.effects.servo.backlash_units, cfg.effects.servo.deadband_units)
+                      if cfg.on("servo") else None)
+        self._grasp(preload)
+        self._rig: Rig | None = None
+        self._camera: SimCamera | None = None
+        if cfg.on("camera") or cfg.on("calibration"):
+            # the camera hangs over where objects are handed in, mounted as this session's rig is
+            place_y = obj.place_y_mm if obj.place_y_mm is not None else cfg.hand.grasp_y_mm
+            over = np.array([0.0, place_y, obj.tag.height_mm])
+            cal = cfg.effects.calibration if cfg.on("calibration") else None
+            rig_rng = np.random.default_rng(np.random.SeedSequence([session_seed, 0x5E55]))
+            self._rig = Rig.draw(over, cfg.effects.camera.distance_mm, cal, rig_rng)
+        if cfg.on("camera"):
+            assert self._rig is not None
+            self._camera = SimCamera(cfg.effects.camera, self._rig, np.random.default_rng(camera_ss))
 
     # -- physics ------------------------------------------------------------------------------
     def _apply_targets(self) -> None:
@@ -63,6 +106,8 @@ class SimPlant(PlantBase):
         t = self._targets
         if act.ticks_per_rev:
             t = np.round(t / act.units_per_tick) * act.units_per_tick
+        if self._play is not None:  # where the spools end up: behind their targets on reversals
+            t = self._play(t)
         self.data.ctrl[:] = t * act.mm_per_unit / 1000.0
 
     def _settle(self, cap: int | None = None) -> int:
@@ -99,8 +144,9 @@ class SimPlant(PlantBase):
                         found[k] = True
         return found[0], found[1]
 
-    def _grasp(self) -> None:
-        """Close each finger until it touches the held object, squeeze, let go (deterministic)."""
+    def _grasp(self, preload_units: float) -> None:
+        """Close each finger until it touches the held object, squeeze by ``preload_units``, let
+        go (deterministic for a given placement and squeeze)."""
         g = self.cfg.grasp
         d = self.data
         d.eq_active[0] = 1
@@ -118,7 +164,7 @@ class SimPlant(PlantBase):
                                 "is the object placed between them?")
             self._apply_targets()
             self._settle()
-        self._targets = np.minimum(self._targets + g.preload_units, self._upper)
+        self._targets = np.minimum(self._targets + preload_units, self._upper)
         self._apply_targets()
         self._settle()
         d.eq_active[0] = 0
@@ -133,13 +179,26 @@ class SimPlant(PlantBase):
                                 f"(targets {self._targets.round(2).tolist()} units)")
 
     # -- Plant interface ----------------------------------------------------------------------
-    def true_pom(self) -> np.ndarray:
-        """The true POM (3,), mm."""
+    def pom_world(self) -> np.ndarray:
+        """The POM (3,) in the world (hand) frame, mm."""
         return self.data.site_xpos[self._pom_site] * 1000.0
 
+    def true_pom(self) -> np.ndarray:
+        """The true POM (3,), mm, in the frame the POM is measured in (the camera's, if any)."""
+        world = self.pom_world().copy()
+        return world if self._rig is None else self._rig.to_camera(world)
+
+    def object_yaw(self) -> float:
+        """The object's rotation about the vertical, rad."""
+        R = self.data.xmat[self._obj_body].reshape(3, 3)
+        return math.atan2(R[1, 0], R[0, 0])
+
     def observe(self) -> Observation:
-        z_true = self.true_pom().copy()
-        z = z_true + self._rng.normal(0.0, self.cfg.noise.pom_std_mm, size=3)
+        z_true = self.true_pom()
+        if self._camera is not None:  # raises PlantFault ('tag lost') as on the real hand
+            z = self._camera.measure(self.pom_world(), self.object_yaw())
+        else:
+            z = z_true + self._rng.normal(0.0, self.cfg.noise.pom_std_mm, size=3)
         return Observation(z=z, z_true=z_true, targets=self._targets.copy())
 
     def execute(self, u: np.ndarray) -> Observation:
@@ -151,9 +210,29 @@ class SimPlant(PlantBase):
         self._targets = new
         self._apply_targets()
         self._settle()
+        self._steps += 1
+        for ev in self._events.get(self._steps, ()):
+            self._apply_event(ev)
         self._check_grasp()
         obs = self.observe()
         return dataclasses.replace(obs, requested=u, applied=applied)
+
+    def _apply_event(self, ev: Event) -> None:
+        """A scripted disturbance, then the hand settles (sim.events)."""
+        m, d = self.model, self.data
+        if ev.bump is not None:
+            for joint, delta in (("obj_x", ev.bump.dx_mm / 1000.0), ("obj_y", ev.bump.dy_mm / 1000.0),
+                                 ("obj_rot", math.radians(ev.bump.dtheta_deg))):
+                d.qpos[m.joint(joint).qposadr[0]] += delta
+            mujoco.mj_forward(m, d)
+        elif ev.friction_scale is not None:
+            for g in range(m.ngeom):
+                if m.geom_bodyid[g] == self._obj_body:
+                    m.geom_friction[g, 0] *= ev.friction_scale
+        elif ev.spring_scale is not None:
+            for name in ("A1", "A2", "B1", "B2"):
+                m.jnt_stiffness[m.joint(name).id] *= ev.spring_scale
+        self._settle(cap=5 * self.cfg.physics.max_settle_steps)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self._lower.copy(), self._upper.copy()
@@ -173,7 +252,8 @@ class SimPlant(PlantBase):
         return PlantStatus(targets=self._targets.copy(), lower=self._lower.copy(), upper=self._upper.copy(),
                            loads=self.tendon_forces(), load_units="N", grasp_held=all(touch),
                            force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
-                           detail={"touching": list(touch)})
+                           detail={"touching": list(touch), "profile": self.cfg.profile, "steps": self._steps,
+                                   **({"camera_frames": self._camera.frames} if self._camera else {})})
 
     def close(self) -> None:
         """Nothing to release in simulation."""
@@ -182,8 +262,12 @@ class SimPlant(PlantBase):
     def snapshot(self) -> SimState:
         d = mujoco.MjData(self.model)
         mujoco.mj_copyData(d, self.model, self.data)
-        return SimState(d, self._targets.copy())
+        spools = None if self._play is None or self._play.y is None else self._play.y.copy()
+        return SimState(d, self._targets.copy(), spools, self._steps)
 
     def restore(self, state: SimState) -> None:
         mujoco.mj_copyData(self.data, self.model, state.data)
         self._targets = state.targets.copy()
+        if self._play is not None:
+            self._play.y = None if state.spools is None else state.spools.copy()
+        self._steps = state.steps
