@@ -193,3 +193,47 @@ def drive_to(plant: Plant, target: np.ndarray, tol: float = 0.1, max_steps: int 
 def jacobian_change(J0: np.ndarray, J1: np.ndarray) -> float:
     """Relative change ||J1 - J0||_F / ||J0||_F."""
     return float(np.linalg.norm(J1 - J0) / np.linalg.norm(J0))
+
+
+@dataclasses.dataclass
+class Measurement:
+    """The measured POM at rest against the true one (when the backend knows it).
+
+    spread_mm: std of each axis over repeated observations; bias_mm: mean of measured - true
+    (None without ground truth); failed_frames: share of camera frames without a detection
+    (None when the backend does not report frames)."""
+
+    n: int
+    spread_mm: np.ndarray
+    bias_mm: np.ndarray | None
+    failed_frames: float | None
+
+
+def measure_at_rest(plant: Plant, n: int = 30) -> Measurement:
+    """n observations without moving."""
+    st0 = plant.status().detail
+    obs = [plant.observe() for _ in range(n)]
+    z = np.array([o.z for o in obs])
+    truth = [o.z_true for o in obs]
+    bias = None if truth[0] is None else (z - np.array(truth)).mean(axis=0)
+    st1 = plant.status().detail
+    failed = None
+    if "camera_frames" in st1:
+        frames = st1["camera_frames"] - st0["camera_frames"]
+        ok = st1["camera_sightings"] - st0["camera_sightings"]
+        failed = 1.0 - ok / frames if frames else None
+    return Measurement(n, z.std(axis=0), bias, failed)
+
+
+def hysteresis(plant: Plant, units: float = 2.0) -> np.ndarray:
+    """For each control: the POM's distance from where it was after +units then -units (mm):
+    zero for a hand without friction or backlash."""
+    C = plant.control_dim
+    out = np.zeros(C)
+    for k in range(C):
+        e = np.zeros(C)
+        e[k] = units
+        z0 = _pos(plant.observe())
+        plant.execute(e)
+        out[k] = float(np.linalg.norm(_pos(plant.execute(-e)) - z0))
+    return out

@@ -30,7 +30,12 @@ def check(plant, steps: int, rays: int, verify: bool, l: float, seed: int, progr
     res["start_targets"] = st.targets.tolist()
     res["start_loads"] = st.loads.tolist()
     res["load_units"] = st.load_units
+    res["plant_detail"] = {k: v for k, v in st.detail.items() if isinstance(v, (str, int, float, list))}
     snap = plant.snapshot() if isinstance(plant, Restorable) else None
+    res["measurement"] = pc.measure_at_rest(plant)
+    res["hysteresis_mm"] = pc.hysteresis(plant)
+    if snap is not None:
+        plant.restore(snap)
     walk = pc.random_walk(plant, steps, l, np.random.default_rng(seed), progress)
     res["walk"] = walk
     if snap is not None:
@@ -92,6 +97,16 @@ def print_report(res: dict, out: Console, name: str) -> bool:
     w, h = res["box_mm"]
     ok = True
     out.print(f"[bold]{name}[/bold]")
+    if res.get("plant_detail"):
+        out.print("  plant            " + ", ".join(f"{k} {v}" for k, v in res["plant_detail"].items()))
+    m = res["measurement"]
+    bias = "" if m.bias_mm is None else f", bias {np.round(m.bias_mm[:2], 3).tolist()} mm"
+    failed = "" if m.failed_frames is None else f", {100 * m.failed_frames:.1f} % of camera frames without a detection"
+    out.print(f"  measured POM     at rest, spread (std) x {m.spread_mm[0]:.3f} y {m.spread_mm[1]:.3f} mm{bias}"
+              f" over {m.n} observations{failed}")
+    hy = res["hysteresis_mm"]
+    out.print(f"  hysteresis       +2 then -2 units: the POM comes back within {hy[0]:.3f} mm (control 0), "
+              f"{hy[1]:.3f} mm (control 1)")
     out.print(f"  start grasp      targets {np.round(res['start_targets'], 2).tolist()} units, "
               f"loads {np.round(res['start_loads'], 1).tolist()} {res['load_units']}, POM {np.round(res['start_pom'], 2).tolist()} mm")
     if walk.held:

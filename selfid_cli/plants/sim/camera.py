@@ -73,8 +73,8 @@ class SimCamera:
                           quad_decimate=eff.quad_decimate), self.cam, _RegionFrames(self))
         self._clean: np.ndarray | None = None
         self._origin = (0, 0)
-        self.frames = 0
-        self.failed_frames = 0
+        self.frames = 0      # frames exposed
+        self.sightings = 0   # frames in which the tracker found the tag
 
     def measure(self, pom_world_mm: np.ndarray, yaw_rad: float) -> np.ndarray:
         """The tracker's POM for a tag centred on ``pom_world_mm`` turned by ``yaw_rad``."""
@@ -95,7 +95,9 @@ class SimCamera:
                                        supersample=self.eff.supersample, blur_px=self.eff.blur_px).astype(np.float32)
         if self.eff.contrast < 1.0:  # uneven light: the black square greys toward the background
             self._clean = 255.0 - (255.0 - self._clean) * self.eff.contrast
-        return self.tracker.pom()
+        z = self.tracker.pom()
+        self.sightings += self.eff.frames_per_observation
+        return z
 
     def frame(self) -> tuple[np.ndarray, tuple[int, int]]:
         """One exposure of the current view: the clean render plus this frame's noise."""

@@ -253,7 +253,10 @@ class SimPlant(PlantBase):
                            loads=self.tendon_forces(), load_units="N", grasp_held=all(touch),
                            force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
                            detail={"touching": list(touch), "profile": self.cfg.profile, "steps": self._steps,
-                                   **({"camera_frames": self._camera.frames} if self._camera else {})})
+                                   "effects": [e for e in ("camera", "calibration", "servo", "friction", "regrasp")
+                                               if self.cfg.on(e)],
+                                   **({"camera_frames": self._camera.frames, "camera_sightings": self._camera.sightings}
+                                      if self._camera else {})})
 
     def close(self) -> None:
         """Nothing to release in simulation."""
