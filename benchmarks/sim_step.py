@@ -1,15 +1,18 @@
 """Quasi-static step time of the simulated Model O, per object.
 
-For each object: 300 increments uniform in [-l, l]^2 from the start grasp, timed one by one.
-Baseline, measured in the same run on the same states: the same settle rule with one Python call
-per physics step (no chunking), as a first implementation would write it.
+For each object: 300 increments uniform in [-l, l]^2 from the start grasp, timed one by one
+(``execute``: the servo model, physics until settled, the grasp check and the observation --
+on the hardware profile the camera render and the tag tracker too). Baseline, measured in the
+same run on the same states: the same settle rule with one Python call per physics step (no
+chunking), as a first implementation would write it, with the ideal profile's observation.
 
-    .venv/bin/python benchmarks/sim_step.py [--steps 300] [--objects a,b]
+    .venv/bin/python benchmarks/sim_step.py [--steps 300] [--objects a,b] [--profile ideal|hardware]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import mujoco
@@ -40,8 +43,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--l", type=float, default=2.0, help="exploration range l (action units)")
     ap.add_argument("--objects", default=",".join(OBJECTS))
+    ap.add_argument("--profile", choices=("ideal", "hardware"), default="ideal")
     args = ap.parse_args()
-    cfg = load_sim_config()
+    cfg = dataclasses.replace(load_sim_config(), profile=args.profile)
+    print(f"profile {args.profile}")
     print(f"{'object':15s} {'median ms':>9s} {'p90 ms':>7s} {'max ms':>7s} {'phys steps':>10s} "
           f"{'us/mj_step':>10s} {'baseline ms':>11s} {'ratio':>6s}")
     all_t = []

@@ -9,7 +9,6 @@ saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Union
 
 from selfid_cli import config as configmod
 from selfid_cli.core.loop import split_initial
@@ -20,7 +19,7 @@ from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
 from selfid_cli.trajectory_file import load_trajectory
 
-ConfigArg = Union[str, configmod.RunConfig, None]  # a config file, a built configuration, or neither
+ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
 
 
 def resolve_config(config: ConfigArg, variant: str | None, backend: str | None,
@@ -66,7 +65,7 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
             "variant": cfg.variant, "seed": seed}
 
 
-def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw) -> RunInfo:
+def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: object) -> RunInfo:
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
 
@@ -78,7 +77,7 @@ def _new_folder(session_dir: str, what: str) -> None:
 
 
 def plan_explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg = None,
-                 variant: str | None = None, backend: str | None = None, seed: int = 0) -> RunPlan:
+                 variant: str | None = None, backend: str | None = None, seed: int = 0, condition: str = "") -> RunPlan:
     """N exploratory actions on a new grasp, then fit; creates the session or extends its dataset."""
     if initial < 2:
         raise UserError(f"--initial must be at least 2 (got {initial}): Eq. 4 needs two points")
@@ -94,13 +93,14 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
         _new_folder(session_dir, "a new session")
         ref = _check_object(cfg, obj)
         create = _setup(cfg, ref, seed)
-    return RunPlan("explore", Path(session_dir), cfg, ref, seed, _info("explore", cfg, ref, seed, initial=initial, d=d, a=a),
+    return RunPlan("explore", Path(session_dir), cfg, ref, seed, _info("explore", cfg, ref, seed, initial=initial, d=d, a=a,
+                                                                                condition=condition),
                    explore=initial, create=create)
 
 
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
-               seed: int = 0, any_backend: bool = False, create: bool = False) -> RunPlan:
+               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "") -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
@@ -130,14 +130,14 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
         setup = _setup(cfg, ref, seed)
         model_from = None
     info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
-                 model_from=model_from)
+                 model_from=model_from, condition=condition)
     return RunPlan("trace", Path(session_dir), cfg, ref, seed, info, explore=initial, trajectory=traj,
                    create=setup, any_backend=any_backend)
 
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False) -> RunPlan:
+                  any_backend: bool = False, condition: str = "") -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
     traj = load_trajectory(trajectory)
@@ -161,28 +161,28 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
     info = _info("transfer", cfg, ref, seed, initial=0, trajectory=traj.name, trajectory_file=str(trajectory),
                  model_points=provenance["source_points"], transferred_from=provenance["transferred_from"],
                  source_object=provenance["source_object"], source_points=provenance["source_points"],
-                 source_model_sha256=sha)
+                 source_model_sha256=sha, condition=condition)
     return RunPlan("transfer", Path(session_dir), cfg, ref, seed, info, trajectory=traj, create=_setup(cfg, ref, seed),
                    provenance=provenance, start_from=(dataset, model))
 
 
 def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg = None, variant: str | None = None,
-            backend: str | None = None, seed: int = 0, progress: Progress = no_progress) -> Outcome:
-    return execute(plan_explore(session_dir, obj, initial, config, variant, backend, seed), progress)
+            backend: str | None = None, seed: int = 0, progress: Progress = no_progress, condition: str = "") -> Outcome:
+    return execute(plan_explore(session_dir, obj, initial, config, variant, backend, seed, condition), progress)
 
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False) -> Outcome:
+          progress: Progress = no_progress, create: bool = False, condition: str = "") -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create), progress)
+                              create, condition), progress)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress) -> Outcome:
+             progress: Progress = no_progress, condition: str = "") -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend), progress)
+                                 any_backend, condition), progress)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

@@ -6,7 +6,6 @@ User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and
 from __future__ import annotations
 
 import sys
-from typing import Optional
 
 import typer
 from rich.console import Console
@@ -55,7 +54,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     pass
 
 
-def _backend(value: Optional[str]) -> Optional[str]:
+def _backend(value: str | None) -> str | None:
     if value is not None:
         from selfid_cli.plants import registry
         if value not in registry.names():
@@ -80,10 +79,10 @@ def _with_progress(quiet: bool, fn):
 
 
 @app.command()
-def explore(session: str = SessionOpt, obj: Optional[str] = ObjectOpt,
+def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
-            backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
-            variant: Optional[str] = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+            backend: str | None = BackendOpt, config: str | None = ConfigOpt,
+            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
@@ -96,10 +95,10 @@ def explore(session: str = SessionOpt, obj: Optional[str] = ObjectOpt,
 
 @app.command()
 def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, square, pi, spiral or a path to a YAML file."),
-          session: str = SessionOpt, obj: Optional[str] = ObjectOpt,
+          session: str = SessionOpt, obj: str | None = ObjectOpt,
           initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions if the session has no model yet."),
-          backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
-          variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
+          backend: str | None = BackendOpt, config: str | None = ConfigOpt,
+          variant: str | None = VariantOpt, seed: int = SeedOpt,
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
@@ -120,8 +119,8 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              source: str = typer.Option(..., "--from", help="Session whose dataset and models to start from."),
              session: str = typer.Option(..., "--session", "-s", help="New session folder for the new object."),
              obj: str = typer.Option(..., "--object", "-o", help="The new object (name or path)."),
-             backend: Optional[str] = BackendOpt,
-             config: Optional[str] = ConfigOpt, variant: Optional[str] = VariantOpt, seed: int = SeedOpt,
+             backend: str | None = BackendOpt,
+             config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
              quiet: bool = QuietOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
@@ -143,7 +142,7 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
 
 @app.command()
 def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped name in configs/experiments or a path)."),
-          jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Parallel jobs (default: the file's n_jobs)."),
+          jobs: int | None = typer.Option(None, "--jobs", "-j", help="Parallel jobs (default: the file's n_jobs)."),
           quiet: bool = QuietOpt) -> None:
     """Run an experiment grid, each cell an ordinary session; resumable."""
     from selfid_cli import sweep as sweep_mod
@@ -153,7 +152,7 @@ def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped
 
 
 @plant_app.command("check")
-def plant_check(obj: Optional[str] = ObjectOpt, backend: Optional[str] = BackendOpt, config: Optional[str] = ConfigOpt,
+def plant_check(obj: str | None = ObjectOpt, backend: str | None = BackendOpt, config: str | None = ConfigOpt,
                 steps: int = typer.Option(300, "--steps", help="Random-walk increments."),
                 rays: int = typer.Option(24, "--rays", help="Rays of the workspace scan."),
                 verify: bool = typer.Option(True, "--verify/--no-verify", help="Drive to the box corners to confirm it."),
@@ -177,11 +176,16 @@ def hardware_check(config: str = typer.Option("model_o", "--config", "-c", help=
         raise typer.Exit(1)
 
 
-def main(argv: Optional[list[str]] = None) -> None:
+def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     command = typer.main.get_command(app)
     try:
-        code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+        # the matrices here are small (tens of points): BLAS threads cost far more than they save
+        # (a GP fit on 20 points: 1.1 s with two OpenBLAS threads, 0.18 s with one); sweep
+        # workers run one thread already, so every cell computes the same as a command
+        from threadpoolctl import threadpool_limits
+        with threadpool_limits(limits=1):
+            code = command.main(args=args, prog_name="selfid", standalone_mode=False)
     except UserError as exc:
         err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
         sys.exit(exc.exit_code)

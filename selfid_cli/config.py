@@ -48,10 +48,10 @@ class RunConfig:
     """Everything a command needs to run. ``plant`` holds the settings of ``backend`` (its
     registered config type); None stands for the backend's shipped defaults."""
 
-    backend: str = param("sim", "a registered backend: sim (MuJoCo, the default), hardware (Dynamixel + camera)")
-    variant: Literal["default", "paper"] = param("default", "algorithm preset: default or paper (as written)")
+    backend: str = param(default="sim", help="a registered backend: sim (MuJoCo, the default), hardware (Dynamixel + camera)")
+    variant: Literal["default", "paper"] = param(default="default", help="algorithm preset: default or paper (as written)")
     algorithm: AlgorithmParams = param(default_factory=AlgorithmParams, help="algorithm parameters (override the preset)")
-    plant: Any = param(None, "the backend's own settings (configs/sim.yaml, configs/model_o.yaml, ...)")
+    plant: Any = param(default=None, help="the backend's own settings (configs/sim.yaml, configs/model_o.yaml, ...)")
 
     def __post_init__(self) -> None:
         try:
@@ -64,7 +64,7 @@ class RunConfig:
             raise ParamError("plant", f"expected {backend.config_type.__name__} for backend {self.backend!r}, "
                                       f"got {type(self.plant).__name__}")
 
-    def with_backend(self, name: str | None) -> "RunConfig":
+    def with_backend(self, name: str | None) -> RunConfig:
         """This configuration on another backend (with that backend's shipped settings)."""
         if name is None or name == self.backend:
             return self
@@ -98,6 +98,29 @@ def load_run_config(path: str | Path | None = None, variant: str | None = None,
     # every backend section is checked, the chosen backend's one is used
     sections = {b: registry.load_section(registry.get(b), doc, data[b], (b,)) for b in registry.names() if b in data}
     return RunConfig(backend=name, variant=chosen, algorithm=algorithm, plant=sections.get(name))
+
+
+def apply_overlay(cfg: RunConfig, doc: YamlDoc, data: dict, prefix: tuple) -> RunConfig:
+    """``cfg`` with the overrides of ``data`` (sections ``algorithm`` and backend sections, as in
+    a config file) applied on top, key by key; errors name the lines of ``doc`` under ``prefix``
+    (e.g. an experiment's ``conditions.NAME``)."""
+    if not isinstance(data, dict):
+        raise doc.error(prefix, "expected a mapping with sections algorithm or a backend's name")
+    known = ("algorithm", *registry.names())
+    for key in data:
+        if key not in known:
+            raise doc.error(prefix + (key,), f"unknown section (known: {', '.join(known)})")
+    algorithm = build(AlgorithmParams, doc, data.get("algorithm") or {}, prefix + ("algorithm",), base=cfg.algorithm)
+    plant = cfg.plant
+    for name in registry.names():
+        if name not in data:
+            continue
+        backend = registry.get(name)
+        if name == cfg.backend:
+            plant = build(backend.config_type, doc, data[name] or {}, prefix + (name,), base=cfg.plant)
+        else:
+            registry.load_section(backend, doc, data[name], prefix + (name,))
+    return dataclasses.replace(cfg, algorithm=dataclasses.replace(algorithm, variant=cfg.algorithm.variant), plant=plant)
 
 
 def snapshot(cfg: RunConfig) -> dict:

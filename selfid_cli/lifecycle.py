@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ class CommandRun:
         self.log: McapLog | None = None
         self.t_start = time.perf_counter()
 
-    def __enter__(self) -> "CommandRun":
+    def __enter__(self) -> CommandRun:
         plan = self.plan
         info = dataclasses.replace(plan.info, session=str(self.session.path))
         self.run = self.session.begin_run(plan.command, info.to_dict())

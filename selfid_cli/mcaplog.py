@@ -25,16 +25,16 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from selfid_cli.core.records import (ControlRecord, EventRecord, ObservationRecord, PlanRecord,
-                                     Record, ReferenceRecord)
+from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
 
 _VEC = {"type": "array", "items": {"type": "number"}}
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}

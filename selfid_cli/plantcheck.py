@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from matplotlib.path import Path as MplPath
@@ -94,7 +94,7 @@ def scan_rays(plant: Plant, n_rays: int = 24, step: float = 1.0, max_steps: int 
         direction = np.array([np.cos(np.radians(ang)), np.sin(np.radians(ang))]) * step
         end, reason, k = start.copy(), "max", 0
         taken = []
-        for k in range(1, max_steps + 1):
+        for k in range(1, max_steps + 1):  # noqa: B007 - k, the steps taken, is reported after the loop
             lo, hi = plant.headroom()
             if np.any(direction < lo - 1e-12) or np.any(direction > hi + 1e-12):
                 reason = "range"

@@ -17,6 +17,7 @@ class RunInfo:
     initial: exploratory actions made in this run before tracing (0 when it used a model it was
         given); d and a: their split into random and density-chosen (Alg. 2).
     sigma: the MPC optimization scale the run used, action units.
+    condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions).
     model_points: points in the dataset behind the model the trace started with (0: none yet).
     For a transfer: the source session, its object, its dataset size and its model's sha256.
     """
@@ -37,6 +38,7 @@ class RunInfo:
     trajectory_file: str | None = None
     model_from: str | None = None
     model_points: int = 0
+    condition: str = ""
     transferred_from: str | None = None
     source_object: str | None = None
     source_points: int | None = None
@@ -46,7 +48,7 @@ class RunInfo:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "RunInfo":
+    def from_dict(cls, data: dict[str, Any]) -> RunInfo:
         """From a log's or manifest's record; unknown keys are ignored, missing ones take their
         defaults (logs written by older versions)."""
         names = {f.name for f in dataclasses.fields(cls)}

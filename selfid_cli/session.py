@@ -47,7 +47,7 @@ LIBRARIES = ("numpy", "scikit-learn", "scipy", "joblib", "mujoco", "mcap", "type
 
 
 def now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def versions() -> dict:
@@ -116,7 +116,7 @@ class Session:
 
     # -- creating and opening -------------------------------------------------------------
     @classmethod
-    def create(cls, path: str | Path, setup: dict, config: dict, provenance: dict | None = None) -> "Session":
+    def create(cls, path: str | Path, setup: dict, config: dict, provenance: dict | None = None) -> Session:
         """A new session at ``path``; refuses a folder that already holds files."""
         path = Path(path)
         if path.exists() and not path.is_dir():
@@ -135,7 +135,7 @@ class Session:
         return s
 
     @classmethod
-    def open(cls, path: str | Path) -> "Session":
+    def open(cls, path: str | Path) -> Session:
         path = Path(path)
         mpath = path / MANIFEST
         if not path.exists():

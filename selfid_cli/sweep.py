@@ -49,32 +49,34 @@ from selfid_cli.typedyaml import build, load_yaml
 
 @params
 class GridSpec:
-    variant: tuple[str, ...] = param(("default",), "algorithm variants: default, paper or one defined under 'variants'")
-    object: tuple[str, ...] = param(("orange_cube",), "objects (names or paths)")
-    trajectory: tuple[str, ...] = param(("square",), "trajectories (names or paths)")
-    initial: tuple[int, ...] = param((20,), "initial exploratory actions", ge=2)
-    sigma: tuple[float, ...] = param((0.1,), "MPC optimization scale, action units", ge=0)
-    repeats: int = param(1, "repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
-    seed0: int = param(0, "seed of the first repeat", ge=0)
+    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
+    object: tuple[str, ...] = param(default=("orange_cube",), help="objects (names or paths)")
+    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories (names or paths)")
+    initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions", ge=2)
+    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale, action units", ge=0)
+    repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
+    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
+    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
 
 
 @params
 class TransferSpec:
-    source_object: str = param("orange_cube", "object the source models are explored on")
-    source_initial: int = param(25, "initial exploratory actions of the source sessions", ge=2)
-    objects: tuple[str, ...] = param(("pill_bottle",), "target objects")
-    trajectory: tuple[str, ...] = param(("square",), "trajectories traced on each target")
-    variant: tuple[str, ...] = param(("default",), "algorithm variants: default, paper or one defined under 'variants'")
-    sigma: tuple[float, ...] = param((0.1,), "MPC optimization scale", ge=0)
-    repeats: int = param(1, "repeats (each with its own source session)", ge=1)
-    seed0: int = param(0, "seed of the first repeat", ge=0)
+    source_object: str = param(default="orange_cube", help="object the source models are explored on")
+    source_initial: int = param(default=25, help="initial exploratory actions of the source sessions", ge=2)
+    objects: tuple[str, ...] = param(default=("pill_bottle",), help="target objects")
+    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories traced on each target")
+    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
+    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale", ge=0)
+    repeats: int = param(default=1, help="repeats (each with its own source session)", ge=1)
+    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
+    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
 
 
 @params
 class VariantSpec:
     """A named variant for this experiment: a preset plus algorithm overrides (an ablation)."""
 
-    base: Literal["default", "paper"] = param("default", "the preset it starts from")
+    base: Literal["default", "paper"] = param(default="default", help="the preset it starts from")
     algorithm: dict = param(default_factory=dict, help="overrides of AlgorithmParams, as in a config file")
 
 
@@ -82,13 +84,15 @@ class VariantSpec:
 class Experiment:
     name: str = param(help="experiment name")
     out: str = param(help="output folder (relative to the current directory)")
-    description: str = param("", "what the experiment shows")
-    n_jobs: int = param(2, "parallel jobs (-1: all cores)")
-    backend: str | None = param(None, "joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
-    config: str | None = param(None, "a run config file applied to every cell (see docs/configuration.md)")
+    description: str = param(default="", help="what the experiment shows")
+    n_jobs: int = param(default=2, help="parallel jobs (-1: all cores)")
+    backend: str | None = param(default=None, help="joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
+    config: str | None = param(default=None, help="a run config file applied to every cell (see docs/configuration.md)")
     variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
-    grid: GridSpec | None = param(None, "ordinary cells")
-    transfer: TransferSpec | None = param(None, "transfer cells")
+    conditions: dict[str, dict] = param(default_factory=dict, help="named overrides of the plant's (or the algorithm's) "
+                                        "settings, as in a config file, e.g. {no-friction: {sim: {effects: ...}}}")
+    grid: GridSpec | None = param(default=None, help="ordinary cells")
+    transfer: TransferSpec | None = param(default=None, help="transfer cells")
 
     def __post_init__(self):
         if self.grid is None and self.transfer is None:
@@ -111,6 +115,7 @@ class Cell:
     repeat: int
     seed: int
     source: str | None = None
+    condition: str = ""
 
     def info(self) -> dict:
         return dataclasses.asdict(self)
@@ -129,7 +134,7 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
     doc = load_yaml(path)
     exp = build(Experiment, doc)
     from selfid_cli.config import VARIANTS
-    for name, spec in exp.variants.items():
+    for name in exp.variants:
         if name in VARIANTS:
             raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
         _variant_config(exp, name, None, doc)  # validates the overrides now
@@ -138,6 +143,12 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
             if v not in VARIANTS and v not in exp.variants:
                 raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
                                                   f"defined here: {', '.join(exp.variants) or 'none'})")
+        for c in (block.condition if block is not None else ()):
+            if c and c not in exp.conditions:
+                raise doc.error((key, "condition"), f"unknown condition {c!r} (defined here: "
+                                                    f"{', '.join(exp.conditions) or 'none'})")
+    for c in exp.conditions:
+        _variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
     # check every object and trajectory now, so a typo fails before anything runs
     from selfid_cli.plants import registry
     from selfid_cli.trajectory_file import load_trajectory
@@ -160,11 +171,12 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
     return exp, path
 
 
-def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None):
-    """The RunConfig of a cell's variant: a preset, or a named variant's preset + overrides."""
+def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None, condition: str = ""):
+    """The RunConfig of a cell: its variant (a preset, or a named variant's preset + overrides)
+    under its condition (overrides of the plant's settings)."""
     import dataclasses as dc
 
-    from selfid_cli.config import load_run_config
+    from selfid_cli.config import apply_overlay, load_run_config
     from selfid_cli.core.loop import AlgorithmParams
     from selfid_cli.typedyaml import YamlDoc
 
@@ -174,7 +186,14 @@ def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None)
         d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
         alg = build(AlgorithmParams, d, spec.algorithm, ("variants", variant, "algorithm"), base=cfg.algorithm)
         cfg = dc.replace(cfg, algorithm=dc.replace(alg, variant=variant))
+    if condition:
+        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
+        cfg = apply_overlay(cfg, d, exp.conditions[condition], ("conditions", condition))
     return cfg
+
+
+def _cond(condition: str) -> str:
+    return f"{condition}-" if condition else ""
 
 
 def _axes(**axes: tuple) -> list[dict]:
@@ -187,19 +206,20 @@ def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
     out, sources = [], []
     g = exp.grid
     if g is not None:
-        for c in _axes(variant=g.variant, object=g.object, trajectory=g.trajectory, initial=g.initial,
-                       sigma=g.sigma, repeat=tuple(range(g.repeats))):
-            name = (f"{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}-n{c['initial']}"
-                    f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
+        for c in _axes(condition=g.condition, variant=g.variant, object=g.object, trajectory=g.trajectory,
+                       initial=g.initial, sigma=g.sigma, repeat=tuple(range(g.repeats))):
+            name = (f"{_cond(c['condition'])}{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}"
+                    f"-n{c['initial']}-s{_fmt(c['sigma'])}-r{c['repeat']}")
             out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
     tr = exp.transfer
     if tr is not None:
-        for c in _axes(variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
-            src = f"source-{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}-s{_fmt(c['sigma'])}-r{c['repeat']}"
+        for c in _axes(condition=tr.condition, variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
+            src = (f"source-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}"
+                   f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
             sources.append(Cell("source", src, object=tr.source_object, trajectory=None, initial=tr.source_initial,
                                 seed=tr.seed0 + c["repeat"], **c))
             for t in _axes(object=tr.objects, trajectory=tr.trajectory):
-                name = (f"transfer-{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
+                name = (f"transfer-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
                         f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
                 out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
     return sources, out
@@ -242,15 +262,19 @@ def run_cell(cell: Cell, exp: Experiment) -> dict:
     if folder.exists():
         shutil.rmtree(folder)  # an incomplete cell (crashed run): start it again
     try:
-        cfg = _variant_config(exp, cell.variant, exp.config)
+        cfg = _variant_config(exp, cell.variant, exp.config, condition=cell.condition)
         cfg = dc.replace(cfg, algorithm=dc.replace(cfg.algorithm, mpc=dc.replace(cfg.algorithm.mpc, sigma=cell.sigma)))
+        cond = cell.condition
         if cell.kind == "source":
-            oc = app.explore(str(folder), cell.object, cell.initial, cfg, seed=cell.seed)
+            oc = app.explore(str(folder), cell.object, cell.initial, cfg, seed=cell.seed, condition=cond)
         elif cell.kind == "transfer":
+            assert cell.source is not None and cell.trajectory is not None
             src = Path(out) / "sources" / cell.source
-            oc = app.transfer(str(src), str(folder), cell.object, cell.trajectory, cfg, seed=cell.seed)
+            oc = app.transfer(str(src), str(folder), cell.object, cell.trajectory, cfg, seed=cell.seed, condition=cond)
         else:
-            oc = app.trace(cell.trajectory, str(folder), cell.object, cell.initial, cfg, seed=cell.seed, create=True)
+            assert cell.trajectory is not None
+            oc = app.trace(cell.trajectory, str(folder), cell.object, cell.initial, cfg, seed=cell.seed, create=True,
+                           condition=cond)
         return {**base, "status": oc.status, "metrics": oc.metrics, "log": str(oc.log),
                 "skipped": False, "seconds": time.perf_counter() - t0}
     except Exception as exc:  # a broken cell must not stop the sweep
@@ -300,7 +324,14 @@ def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: 
     bar = task = None
     ctx = None
     if progress and console is not None:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
         ctx = Progress(TextColumn(exp.name), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                        TimeRemainingColumn(), console=console)
         bar = ctx.__enter__()

@@ -28,6 +28,7 @@ def cli(capsys):
 def toy():
     """The toy backend of tests/toybackend.py, registered for the test only."""
     import toybackend
+
     from selfid_cli.plants import registry
     registry.register(toybackend.TOY)
     yield toybackend.TOY

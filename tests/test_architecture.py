@@ -5,7 +5,7 @@ from pathlib import Path
 
 PKG = Path(__file__).resolve().parent.parent / "selfid_cli"
 CORE = PKG / "core"
-STDLIB_PURE = ("__future__", "dataclasses", "typing", "math", "time", "warnings", "types", "enum")
+STDLIB_PURE = ("__future__", "dataclasses", "typing", "math", "time", "warnings", "types", "enum", "collections")
 FORBIDDEN_CALLS = {"open", "print", "input"}
 
 

@@ -49,7 +49,7 @@ def test_explore_then_trace_writes_a_session_and_a_log(explored, traj, cli):
     s = Session.open(explored)
     assert [r["command"] for r in s.manifest["runs"]] == ["explore", "trace"]
     assert s.manifest["versions"]["numpy"] and s.manifest["config"]["variant"] == "default"
-    for name, entry in s.manifest["artifacts"].items():
+    for entry in s.manifest["artifacts"].values():
         assert len(entry["sha256"]) == 64
     summary = json.loads((explored / "summary.json").read_text())
     m = summary["runs"][-1]["metrics"]

@@ -1,4 +1,3 @@
-import dataclasses
 from typing import Literal
 
 import pytest
@@ -10,15 +9,15 @@ from selfid_cli.typedyaml import build, load_yaml, parse_yaml
 
 @params
 class Inner:
-    k: float = param(1.0, "a gain", gt=0)
-    mode: Literal["a", "b"] = param("a", "a mode")
+    k: float = param(default=1.0, help="a gain", gt=0)
+    mode: Literal["a", "b"] = param(default="a", help="a mode")
 
 
 @params
 class Outer:
     name: str = param(help="required name")
-    n: int = param(3, "a count", ge=1)
-    pair: tuple[float, float] = param((0.0, 1.0), "two numbers")
+    n: int = param(default=3, help="a count", ge=1)
+    pair: tuple[float, float] = param(default=(0.0, 1.0), help="two numbers")
     inner: Inner = param(default_factory=Inner, help="nested")
 
     def __post_init__(self):

@@ -18,11 +18,11 @@ from selfid_cli.plants import registry
 
 @params
 class ToyConfig:
-    gain: tuple[float, float, float, float] = param((0.3, -0.2, 0.25, 0.35), "the map A (2 x 2, row-major), mm per unit")
-    noise_mm: float = param(0.02, "measurement noise, each axis, mm", ge=0)
-    travel_units: float = param(50.0, "targets are limited to +-travel, action units", gt=0)
-    block_after: int = param(0, "after this many steps, write the marker and wait (0: never)", ge=0)
-    marker: str = param("", "file the plant writes its pid to when it starts waiting")
+    gain: tuple[float, float, float, float] = param(default=(0.3, -0.2, 0.25, 0.35), help="the map A (2 x 2, row-major), mm per unit")
+    noise_mm: float = param(default=0.02, help="measurement noise, each axis, mm", ge=0)
+    travel_units: float = param(default=50.0, help="targets are limited to +-travel, action units", gt=0)
+    block_after: int = param(default=0, help="after this many steps, write the marker and wait (0: never)", ge=0)
+    marker: str = param(default="", help="file the plant writes its pid to when it starts waiting")
 
 
 class ToyPlant(PlantBase):

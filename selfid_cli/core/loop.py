@@ -18,8 +18,18 @@ from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
 from selfid_cli.core.mpc import MPCParams, mpc_step
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.core.plant import GraspLost, Observation, Plant, PlantFault
-from selfid_cli.core.records import (ControlRecord, EventKind, EventRecord, ObservationRecord, Phase, PlanRecord,
-                                     ReferenceRecord, RunStatus, Sink, null_sink)
+from selfid_cli.core.records import (
+    ControlRecord,
+    EventKind,
+    EventRecord,
+    ObservationRecord,
+    Phase,
+    PlanRecord,
+    ReferenceRecord,
+    RunStatus,
+    Sink,
+    null_sink,
+)
 from selfid_cli.core.trajectory import Trajectory, manipulation_error, segment_waypoints
 
 
@@ -27,31 +37,31 @@ from selfid_cli.core.trajectory import Trajectory, manipulation_error, segment_w
 class ExplorationParams:
     """Exploratory actions (Alg. 2)."""
 
-    l: float = param(2.0, "random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
+    l: float = param(default=2.0, help="random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
     density_fraction: float = param(
-        0.25, "share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
-    mirrored: bool = param(True, "random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
+        default=0.25, help="share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
+    mirrored: bool = param(default=True, help="random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
     adapt: Literal["density", "random"] = param(
-        "density", "how adapting actions are chosen: 'density' (Eq. 5, the paper) or 'random' (like the initial random actions)")
+        default="density", help="how adapting actions are chosen: 'density' (Eq. 5, the paper) or 'random' (like the initial random actions)")
 
 
 @params
 class LoopParams:
     """Alg. 1."""
 
-    alpha: float = param(1.0, "a keypoint is reached when the POM is within alpha of it, mm", gt=0)
-    gamma: float = param(2.0, "manipulation error that triggers a model update, mm", gt=0)
-    b: int = param(3, "adapting actions per model update", ge=0)
-    waypoint_spacing: float = param(0.25, "largest distance between consecutive waypoints of W_i, mm", gt=0)
-    max_steps_per_keypoint: int = param(60, "MPC steps allowed per keypoint before the trace stops (status step_budget)", ge=1)
-    log_all_rollouts: bool = param(False, "log all Q rollouts at each MPC step, not only the chosen one")
+    alpha: float = param(default=1.0, help="a keypoint is reached when the POM is within alpha of it, mm", gt=0)
+    gamma: float = param(default=2.0, help="manipulation error that triggers a model update, mm", gt=0)
+    b: int = param(default=3, help="adapting actions per model update", ge=0)
+    waypoint_spacing: float = param(default=0.25, help="largest distance between consecutive waypoints of W_i, mm", gt=0)
+    max_steps_per_keypoint: int = param(default=60, help="MPC steps allowed per keypoint before the trace stops (status step_budget)", ge=1)
+    log_all_rollouts: bool = param(default=False, help="log all Q rollouts at each MPC step, not only the chosen one")
 
 
 @params
 class AlgorithmParams:
     """Everything the algorithms need; ``variant`` names the preset it came from."""
 
-    variant: str = param("default", "name of the preset these values started from: default or paper")
+    variant: str = param(default="default", help="name of the preset these values started from: default or paper")
     exploration: ExplorationParams = param(default_factory=ExplorationParams, help="exploratory actions")
     model: ModelParams = param(default_factory=ModelParams, help="GP models")
     mpc: MPCParams = param(default_factory=MPCParams, help="MPC (Alg. 3)")

@@ -46,13 +46,13 @@ class ModelParams:
     """How Gamma and Gamma^-1 are fitted."""
 
     mean: Literal["constant", "affine"] = param(
-        "affine", "GP prior mean: 'constant' (paper: plain GPR) or 'affine' (GP on the residual of a least-squares affine fit)")
-    restarts: int = param(3, "optimizer restarts of the GP marginal likelihood", ge=0)
+        default="affine", help="GP prior mean: 'constant' (paper: plain GPR) or 'affine' (GP on the residual of a least-squares affine fit)")
+    restarts: int = param(default=3, help="optimizer restarts of the GP marginal likelihood", ge=0)
     pom_dims: Literal[2, 3] = param(
-        2, "POM coordinates modelled: 2 (x, y: the plane the object moves in) or 3 (x, y, z as in the paper's R^3)")
+        default=2, help="POM coordinates modelled: 2 (x, y: the plane the object moves in) or 3 (x, y, z as in the paper's R^3)")
     length_scale_bounds: tuple[float, float] = param(
-        (0.5, 100.0), "RBF length-scale bounds, in standard deviations of the training inputs (20 points cannot resolve less)", gt=0)
-    noise_bounds: tuple[float, float] = param((1e-3, 1.0), "WhiteKernel noise-level bounds, in variances of the normalized targets", gt=0)
+        default=(0.5, 100.0), help="RBF length-scale bounds, in standard deviations of the training inputs (20 points cannot resolve less)", gt=0)
+    noise_bounds: tuple[float, float] = param(default=(1e-3, 1.0), help="WhiteKernel noise-level bounds, in variances of the normalized targets", gt=0)
 
     def __post_init__(self) -> None:
         for name in ("length_scale_bounds", "noise_bounds"):
@@ -71,7 +71,7 @@ class Dataset:
     phase: list[str]
 
     @classmethod
-    def empty(cls, C: int, dims: int = 3) -> "Dataset":
+    def empty(cls, C: int, dims: int = 3) -> Dataset:
         return cls(np.zeros((0, C)), np.zeros((0, dims)), [])
 
     def __len__(self) -> int:
@@ -82,14 +82,14 @@ class Dataset:
         self.dZ = np.vstack([self.dZ, np.asarray(dz, dtype=float)[None, :]])
         self.phase = [*self.phase, phase]
 
-    def copy(self) -> "Dataset":
+    def copy(self) -> Dataset:
         return Dataset(self.U.copy(), self.dZ.copy(), list(self.phase))
 
     def to_arrays(self) -> dict:
         return {"U": self.U.copy(), "dZ": self.dZ.copy(), "phase": np.array(self.phase, dtype=str)}
 
     @classmethod
-    def from_arrays(cls, arrays: dict) -> "Dataset":
+    def from_arrays(cls, arrays: dict) -> Dataset:
         return cls(np.asarray(arrays["U"], dtype=float), np.asarray(arrays["dZ"], dtype=float),
                    [str(p) for p in arrays["phase"]])
 
@@ -105,7 +105,7 @@ class GPMap:
     def __init__(self, params: ModelParams):
         self.params = params
 
-    def fit(self, X: np.ndarray, Y: np.ndarray, random_state: int) -> "GPMap":
+    def fit(self, X: np.ndarray, Y: np.ndarray, random_state: int) -> GPMap:
         X = np.asarray(X, dtype=float)
         Y = np.asarray(Y, dtype=float)
         n, n_in = X.shape
@@ -200,7 +200,7 @@ class ManipulationModel:
     def __init__(self, params: ModelParams):
         self.params = params
 
-    def fit(self, data: Dataset, rng: np.random.Generator) -> "ManipulationModel":
+    def fit(self, data: Dataset, rng: np.random.Generator) -> ManipulationModel:
         if len(data) < 2:
             raise ValueError("fitting needs at least 2 data points")
         dZ = data.dZ[:, : self.params.pom_dims]

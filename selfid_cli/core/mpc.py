@@ -36,15 +36,15 @@ class Model(Protocol):
 class MPCParams:
     """Alg. 3's hyperparameters."""
 
-    Q: int = param(50, "number of simulated rollouts", ge=1)
-    K: int = param(5, "maximum prediction horizon (steps)", ge=1)
-    sigma: float = param(0.1, "MPC optimization scale, action units", ge=0)
+    Q: int = param(default=50, help="number of simulated rollouts", ge=1)
+    K: int = param(default=5, help="maximum prediction horizon (steps)", ge=1)
+    sigma: float = param(default=0.1, help="MPC optimization scale, action units", ge=0)
     noise: Literal["std", "variance"] = param(
-        "std", "how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
+        default="std", help="how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
     aim_offset: int = param(
-        1, "waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)", ge=0)
+        default=1, help="waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)", ge=0)
     clip_to_bounds: bool = param(
-        True, "clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
+        default=True, help="clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,7 +15,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
-from typing import Any, Callable, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
+from collections.abc import Callable
+from typing import Any, Literal, TypeVar, Union, dataclass_transform, get_args, get_origin, get_type_hints
 
 T = TypeVar("T")
 
@@ -164,6 +165,7 @@ def validate(obj: Any) -> None:
         object.__setattr__(obj, f.name, value)
 
 
+@dataclass_transform(frozen_default=True, field_specifiers=(dataclasses.field, param))
 def params(cls: type[T]) -> type[T]:
     """Make ``cls`` a frozen dataclass that validates itself on construction (then runs its own
     ``__post_init__``, if any, for checks that involve several fields)."""
@@ -174,7 +176,7 @@ def params(cls: type[T]) -> type[T]:
         if own is not None:
             own(self)
 
-    setattr(cls, "__post_init__", __post_init__)
+    cls.__post_init__ = __post_init__
     return dataclasses.dataclass(frozen=True)(cls)
 
 

@@ -133,7 +133,9 @@ def load_run(path: Path) -> Run | None:
     start = np.array(started["data"]["start"][:2]) if started else (z[0] if len(z) else None)
     reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
     summary = data.get("summary", [])
-    return Run(path=path, command=info.command, variant=info.variant, seed=info.seed, object=info.object,
+    # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
+    variant = f"{info.condition}/{info.variant}" if info.condition else info.variant
+    return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
                keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,

@@ -5,8 +5,9 @@ of objects, box plots, saving (PNG and PDF), and the two-panel figure of runs ag
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

@@ -21,10 +21,10 @@ class MotorConfig:
     id: int = param(help="Dynamixel ID", ge=0, le=252)
     role: Literal["finger_right", "finger_left", "thumb", "abduction"] = param(help="which joint of the Model O")
     control: int | None = param(help="control it follows: 0 the coupled fingers, 1 the thumb, null held fixed", ge=0, le=1)
-    direction: Literal[1, -1] = param(1, "1: a larger amount turns the horn the way that closes the finger; -1 mirrored")
-    min: float = param(0.0, "calibrated lower end of travel (open), fraction of the encoder range", ge=0, le=1)
-    max: float = param(0.7, "calibrated upper end of travel (closed), fraction of the encoder range", ge=0, le=1)
-    hold: float = param(0.0, "amount (0..1 of travel) held by a motor with control null (the abduction)", ge=0, le=1)
+    direction: Literal[1, -1] = param(default=1, help="1: a larger amount turns the horn the way that closes the finger; -1 mirrored")
+    min: float = param(default=0.0, help="calibrated lower end of travel (open), fraction of the encoder range", ge=0, le=1)
+    max: float = param(default=0.7, help="calibrated upper end of travel (closed), fraction of the encoder range", ge=0, le=1)
+    hold: float = param(default=0.0, help="amount (0..1 of travel) held by a motor with control null (the abduction)", ge=0, le=1)
 
     def __post_init__(self):
         if not self.min < self.max:
@@ -33,21 +33,21 @@ class MotorConfig:
 
 @params
 class ServoConfig:
-    port: str = param("/dev/ttyUSB0", "serial port of the U2D2 (or any Dynamixel adapter)")
-    baud: int = param(57600, "baud rate set in every servo (factory: 57600)")
-    protocol: Literal[1.0, 2.0] = param(2.0, "2.0 for XM430, 1.0 for MX-28 / RX-28")
-    model: Literal["xm430", "mx28", "rx28"] = param("xm430", "servo family: its control table and limits")
+    port: str = param(default="/dev/ttyUSB0", help="serial port of the U2D2 (or any Dynamixel adapter)")
+    baud: int = param(default=57600, help="baud rate set in every servo (factory: 57600)")
+    protocol: Literal[1.0, 2.0] = param(default=2.0, help="2.0 for XM430, 1.0 for MX-28 / RX-28")
+    model: Literal["xm430", "mx28", "rx28"] = param(default="xm430", help="servo family: its control table and limits")
     motors: tuple[MotorConfig, ...] = param(default_factory=tuple, help="the motors, with their roles")
-    force_limit: float = param(0.4, "current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)
-    profile_velocity_rpm: float = param(30.0, "servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
-    degrees_per_unit: float = param(1.0, "one action unit is this many degrees of servo rotation", gt=0)
-    max_step_units: float = param(8.0, "largest increment of a control per step, action units (larger requests are clipped)", gt=0)
+    force_limit: float = param(default=0.4, help="current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)
+    profile_velocity_rpm: float = param(default=30.0, help="servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
+    degrees_per_unit: float = param(default=1.0, help="one action unit is this many degrees of servo rotation", gt=0)
+    max_step_units: float = param(default=8.0, help="largest increment of a control per step, action units (larger requests are clipped)", gt=0)
     start: Literal["close", "present"] = param(
-        "close", "start grasp: 'close' moves to start_units while the user holds the object in place; 'present' keeps where the servos are")
-    start_units: tuple[float, float] = param((60.0, 60.0), "control targets of the start grasp, action units from the open end", ge=0)
-    close_time_s: float = param(3.0, "time given to the 'close' start grasp", ge=0)
-    settle_timeout_s: float = param(2.0, "a step ends when no servo reports moving, or after this long", gt=0)
-    poll_interval_s: float = param(0.01, "how often the moving flags are read while settling", gt=0)
+        default="close", help="start grasp: 'close' moves to start_units while the user holds the object in place; 'present' keeps where the servos are")
+    start_units: tuple[float, float] = param(default=(60.0, 60.0), help="control targets of the start grasp, action units from the open end", ge=0)
+    close_time_s: float = param(default=3.0, help="time given to the 'close' start grasp", ge=0)
+    settle_timeout_s: float = param(default=2.0, help="a step ends when no servo reports moving, or after this long", gt=0)
+    poll_interval_s: float = param(default=0.01, help="how often the moving flags are read while settling", gt=0)
 
     def __post_init__(self):
         if self.baud not in BAUD_RATES:
@@ -64,29 +64,29 @@ class ServoConfig:
 
 @params
 class CameraConfig:
-    source: str = param("0", "camera index (0), device path (/dev/video0), video file, or a folder of images")
-    width: int = param(1024, "frame width requested from the camera, px", gt=0)
-    height: int = param(512, "frame height, px", gt=0)
-    fx: float = param(800.0, "focal length x, px (from calibration)", gt=0)
-    fy: float = param(800.0, "focal length y, px", gt=0)
-    cx: float = param(512.0, "principal point x, px")
-    cy: float = param(256.0, "principal point y, px")
-    distortion: tuple[float, ...] = param((0.0, 0.0, 0.0, 0.0, 0.0), "OpenCV distortion k1 k2 p1 p2 [k3]; frames are undistorted first")
-    warmup_frames: int = param(5, "frames dropped after opening (auto exposure)", ge=0)
-    flush_frames: int = param(2, "frames dropped after each step, so no frame exposed before the motion ended is used (cameras only)", ge=0)
+    source: str = param(default="0", help="camera index (0), device path (/dev/video0), video file, or a folder of images")
+    width: int = param(default=1024, help="frame width requested from the camera, px", gt=0)
+    height: int = param(default=512, help="frame height, px", gt=0)
+    fx: float = param(default=800.0, help="focal length x, px (from calibration)", gt=0)
+    fy: float = param(default=800.0, help="focal length y, px", gt=0)
+    cx: float = param(default=512.0, help="principal point x, px")
+    cy: float = param(default=256.0, help="principal point y, px")
+    distortion: tuple[float, ...] = param(default=(0.0, 0.0, 0.0, 0.0, 0.0), help="OpenCV distortion k1 k2 p1 p2 [k3]; frames are undistorted first")
+    warmup_frames: int = param(default=5, help="frames dropped after opening (auto exposure)", ge=0)
+    flush_frames: int = param(default=2, help="frames dropped after each step, so no frame exposed before the motion ended is used (cameras only)", ge=0)
 
 
 @params
 class TrackerConfig:
-    family: str = param("tag36h11", "AprilTag family")
-    tag_id: int = param(0, "id of the tag on the object: its centre is the POM", ge=0)
-    tag_size_mm: float = param(30.0, "edge of the tag's black square, mm", gt=0)
-    frames_per_observation: int = param(5, "POM = mean over this many frames after each step", ge=1)
-    max_retry_frames: int = param(30, "frames to try before 'tag lost' stops the run", ge=1)
-    max_hamming: int = param(0, "bit errors accepted in a detection", ge=0)
-    min_decision_margin: float = param(20.0, "detections with a lower decision margin are ambiguous and ignored", ge=0)
-    quad_decimate: float = param(2.0, "pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)
-    threads: int = param(1, "detector threads", ge=1)
+    family: str = param(default="tag36h11", help="AprilTag family")
+    tag_id: int = param(default=0, help="id of the tag on the object: its centre is the POM", ge=0)
+    tag_size_mm: float = param(default=30.0, help="edge of the tag's black square, mm", gt=0)
+    frames_per_observation: int = param(default=5, help="POM = mean over this many frames after each step", ge=1)
+    max_retry_frames: int = param(default=30, help="frames to try before 'tag lost' stops the run", ge=1)
+    max_hamming: int = param(default=0, help="bit errors accepted in a detection", ge=0)
+    min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ambiguous and ignored", ge=0)
+    quad_decimate: float = param(default=2.0, help="pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)
+    threads: int = param(default=1, help="detector threads", ge=1)
 
 
 @params

@@ -41,7 +41,7 @@ class Rig:
 
     @classmethod
     def draw(cls, target_mm: np.ndarray, distance_mm: float, cal: CalibrationEffect | None,
-             rng: np.random.Generator) -> "Rig":
+             rng: np.random.Generator) -> Rig:
         """The camera above ``target_mm`` (the tag at the start grasp); with ``cal`` its mounting
         errors are drawn from ``rng`` (uniform in +- each magnitude)."""
         R, centre = _NOMINAL.copy(), np.array([target_mm[0], target_mm[1], target_mm[2] + distance_mm])

@@ -9,9 +9,7 @@ through a spool, pull-only and force-limited. The object slides and turns in the
 
 from __future__ import annotations
 
-import dataclasses
 import math
-
 from typing import Literal
 
 from selfid_cli.core.params import ParamError, param, params
@@ -22,24 +20,24 @@ from selfid_cli.plants.sim.profile import Effects, Event
 class FingerConfig:
     """One finger (the thumb and each of the coupled fingers are alike)."""
 
-    proximal_length_mm: float = param(62.0, "proximal link, joint to joint, mm", gt=0)
-    distal_length_mm: float = param(48.0, "distal link, joint to tip centre, mm", gt=0)
-    link_radius_mm: float = param(9.0, "half the link thickness (capsule radius, the pad surface), mm", gt=0)
-    pulley_proximal_mm: float = param(8.0, "tendon moment arm at the proximal joint, mm", gt=0)
-    pulley_distal_mm: float = param(8.0, "tendon moment arm at the distal joint, mm", gt=0)
-    spring_proximal_Nm_per_rad: float = param(0.2, "return-spring stiffness at the proximal joint, N m/rad", gt=0)
-    spring_distal_Nm_per_rad: float = param(0.1, "return-spring stiffness at the distal joint, N m/rad", gt=0)
-    spring_rest_rad: float = param(-0.2, "spring rest angle; below the joint's lower limit (0), so the springs are preloaded open, rad", le=0)
-    joint_max_rad: float = param(1.9, "joint range is [0, joint_max]: 0 is straight (open), rad", gt=0)
-    joint_damping_Nms_per_rad: float = param(0.04, "joint damping, N m s/rad", ge=0)
+    proximal_length_mm: float = param(default=62.0, help="proximal link, joint to joint, mm", gt=0)
+    distal_length_mm: float = param(default=48.0, help="distal link, joint to tip centre, mm", gt=0)
+    link_radius_mm: float = param(default=9.0, help="half the link thickness (capsule radius, the pad surface), mm", gt=0)
+    pulley_proximal_mm: float = param(default=8.0, help="tendon moment arm at the proximal joint, mm", gt=0)
+    pulley_distal_mm: float = param(default=8.0, help="tendon moment arm at the distal joint, mm", gt=0)
+    spring_proximal_Nm_per_rad: float = param(default=0.2, help="return-spring stiffness at the proximal joint, N m/rad", gt=0)
+    spring_distal_Nm_per_rad: float = param(default=0.1, help="return-spring stiffness at the distal joint, N m/rad", gt=0)
+    spring_rest_rad: float = param(default=-0.2, help="spring rest angle; below the joint's lower limit (0), so the springs are preloaded open, rad", le=0)
+    joint_max_rad: float = param(default=1.9, help="joint range is [0, joint_max]: 0 is straight (open), rad", gt=0)
+    joint_damping_Nms_per_rad: float = param(default=0.04, help="joint damping, N m s/rad", ge=0)
 
 
 @params
 class HandConfig:
-    base_spacing_mm: float = param(90.0, "distance between the proximal joints of finger A and the thumb, mm", gt=0)
-    palm_y_mm: float = param(10.0, "palm surface, mm from the line of the proximal joints", ge=0)
-    grasp_y_mm: float = param(85.0, "where an object is held when handed in (its reference point), mm from the joints", gt=0)
-    coupled_fingers: int = param(2, "fingers lumped into finger A (the Model O's two parallel fingers)", ge=1)
+    base_spacing_mm: float = param(default=90.0, help="distance between the proximal joints of finger A and the thumb, mm", gt=0)
+    palm_y_mm: float = param(default=10.0, help="palm surface, mm from the line of the proximal joints", ge=0)
+    grasp_y_mm: float = param(default=85.0, help="where an object is held when handed in (its reference point), mm from the joints", gt=0)
+    coupled_fingers: int = param(default=2, help="fingers lumped into finger A (the Model O's two parallel fingers)", ge=1)
     finger: FingerConfig = param(default_factory=FingerConfig, help="each finger's geometry and springs")
 
 
@@ -47,11 +45,11 @@ class HandConfig:
 class ActuatorConfig:
     """The servos. One action unit is one degree of spool rotation (docs/sim.md, "Units")."""
 
-    spool_radius_mm: float = param(6.0, "tendon spool radius on the servo horn: tendon mm per radian", gt=0)
-    ticks_per_rev: int = param(4096, "servo resolution, targets are quantized to it (0: no quantization)", ge=0)
-    stiffness_N_per_mm: float = param(40.0, "position-servo + tendon stiffness along one finger's tendon, N/mm", gt=0)
-    force_limit_N: float = param(100.0, "tendon force limit of one finger's servo (current limit x spool), N", gt=0)
-    target_max_units: float = param(280.0, "upper end of the target range, action units (0 = tendon slack, open)", gt=0)
+    spool_radius_mm: float = param(default=6.0, help="tendon spool radius on the servo horn: tendon mm per radian", gt=0)
+    ticks_per_rev: int = param(default=4096, help="servo resolution, targets are quantized to it (0: no quantization)", ge=0)
+    stiffness_N_per_mm: float = param(default=40.0, help="position-servo + tendon stiffness along one finger's tendon, N/mm", gt=0)
+    force_limit_N: float = param(default=100.0, help="tendon force limit of one finger's servo (current limit x spool), N", gt=0)
+    target_max_units: float = param(default=280.0, help="upper end of the target range, action units (0 = tendon slack, open)", gt=0)
 
     @property
     def mm_per_unit(self) -> float:
@@ -67,23 +65,23 @@ class ActuatorConfig:
 class GraspConfig:
     """How the start grasp is made: close each finger until it touches, then squeeze."""
 
-    close_step_units: float = param(0.5, "target increment per closing step, action units", gt=0)
-    preload_units: float = param(30.0, "squeeze added to both fingers after contact, action units", ge=0)
-    min_contact_force_N: float = param(0.05, "a finger holds the object if its contact normal force exceeds this, N", ge=0)
+    close_step_units: float = param(default=0.5, help="target increment per closing step, action units", gt=0)
+    preload_units: float = param(default=30.0, help="squeeze added to both fingers after contact, action units", ge=0)
+    min_contact_force_N: float = param(default=0.05, help="a finger holds the object if its contact normal force exceeds this, N", ge=0)
 
 
 @params
 class PhysicsConfig:
-    timestep_s: float = param(0.001, "MuJoCo timestep (keep fixed: it shifts the quasi-static path), s", gt=0)
-    settle_velocity: float = param(1e-4, "a step has settled when every |qvel| is below this (m/s, rad/s)", gt=0)
-    settle_chunk: int = param(10, "physics steps between settle checks", ge=1)
-    max_settle_steps: int = param(2000, "cap on physics steps per control step", ge=1)
-    noslip_iterations: int = param(10, "MuJoCo noslip iterations (stops creep of the held object)", ge=0)
+    timestep_s: float = param(default=0.001, help="MuJoCo timestep (keep fixed: it shifts the quasi-static path), s", gt=0)
+    settle_velocity: float = param(default=1e-4, help="a step has settled when every |qvel| is below this (m/s, rad/s)", gt=0)
+    settle_chunk: int = param(default=10, help="physics steps between settle checks", ge=1)
+    max_settle_steps: int = param(default=2000, help="cap on physics steps per control step", ge=1)
+    noslip_iterations: int = param(default=10, help="MuJoCo noslip iterations (stops creep of the held object)", ge=0)
 
 
 @params
 class NoiseConfig:
-    pom_std_mm: float = param(0.1, "standard deviation of the measured POM, each axis, mm", ge=0)
+    pom_std_mm: float = param(default=0.1, help="standard deviation of the measured POM, each axis, mm", ge=0)
 
 
 @params
@@ -96,9 +94,9 @@ class SimConfig:
     physics: PhysicsConfig = param(default_factory=PhysicsConfig, help="MuJoCo settings")
     noise: NoiseConfig = param(default_factory=NoiseConfig, help="measurement noise (when the camera is not simulated)")
     profile: Literal["ideal", "hardware"] = param(
-        "ideal", "ideal: the hand as designed; hardware: with the real hand's difficulties (effects)")
+        default="ideal", help="ideal: the hand as designed; hardware: with the real hand's difficulties (effects)")
     effects: Effects = param(default_factory=Effects, help="the hardware profile's effects, each with its switch")
-    events: tuple[Event, ...] = param((), "scripted disturbances (bumps, friction or spring changes) at given steps")
+    events: tuple[Event, ...] = param(default=(), help="scripted disturbances (bumps, friction or spring changes) at given steps")
 
     def __post_init__(self) -> None:
         if self.hand.palm_y_mm >= self.hand.grasp_y_mm:

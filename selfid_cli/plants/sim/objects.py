@@ -15,7 +15,6 @@ point (object frame) at ``tag.height_mm`` above the fingers' plane.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 from typing import Literal
@@ -34,13 +33,13 @@ class ShapeConfig:
     """One convex planar shape; the fields used depend on ``type``."""
 
     type: ShapeType = param(help="circle, ellipse, rounded_rectangle or polygon")
-    diameter_mm: float | None = param(None, "circle: diameter, mm", gt=0)
-    width_mm: float | None = param(None, "ellipse, rounded_rectangle: extent across the fingers (x), mm", gt=0)
-    depth_mm: float | None = param(None, "ellipse, rounded_rectangle: extent away from the palm (y), mm", gt=0)
-    corner_radius_mm: float = param(0.0, "rounded_rectangle: corner radius, mm", ge=0)
-    vertices_mm: tuple[tuple[float, float], ...] | None = param(None, "polygon: convex, counter-clockwise vertices, mm")
-    offset_mm: tuple[float, float] = param((0.0, 0.0), "position of this shape's centre in the object frame, mm")
-    angle_deg: float = param(0.0, "rotation of this shape in the object frame, degrees")
+    diameter_mm: float | None = param(default=None, help="circle: diameter, mm", gt=0)
+    width_mm: float | None = param(default=None, help="ellipse, rounded_rectangle: extent across the fingers (x), mm", gt=0)
+    depth_mm: float | None = param(default=None, help="ellipse, rounded_rectangle: extent away from the palm (y), mm", gt=0)
+    corner_radius_mm: float = param(default=0.0, help="rounded_rectangle: corner radius, mm", ge=0)
+    vertices_mm: tuple[tuple[float, float], ...] | None = param(default=None, help="polygon: convex, counter-clockwise vertices, mm")
+    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="position of this shape's centre in the object frame, mm")
+    angle_deg: float = param(default=0.0, help="rotation of this shape in the object frame, degrees")
 
     def __post_init__(self) -> None:
         need = {"circle": ("diameter_mm",), "ellipse": ("width_mm", "depth_mm"),
@@ -87,8 +86,8 @@ class ShapeConfig:
 
 @params
 class TagConfig:
-    offset_mm: tuple[float, float] = param((0.0, 0.0), "POM (tag centre) in the object frame, mm")
-    height_mm: float = param(60.0, "tag height above the fingers' plane: the POM's z, mm", ge=0)
+    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="POM (tag centre) in the object frame, mm")
+    height_mm: float = param(default=60.0, help="tag height above the fingers' plane: the POM's z, mm", ge=0)
 
 
 @params
@@ -96,13 +95,13 @@ class ObjectConfig:
     """An object for the simulated hand."""
 
     name: str = param(help="short name")
-    description: str = param("", "what real object this is and how the shape approximates it")
-    shape: ShapeConfig | None = param(None, "a single convex shape (or use parts)")
-    parts: tuple[ShapeConfig, ...] = param((), "a compound object: several convex shapes")
-    mass_kg: float = param(0.05, "mass, kg", gt=0)
-    friction: float = param(1.0, "sliding friction coefficient against the finger pads", gt=0)
+    description: str = param(default="", help="what real object this is and how the shape approximates it")
+    shape: ShapeConfig | None = param(default=None, help="a single convex shape (or use parts)")
+    parts: tuple[ShapeConfig, ...] = param(default=(), help="a compound object: several convex shapes")
+    mass_kg: float = param(default=0.05, help="mass, kg", gt=0)
+    friction: float = param(default=1.0, help="sliding friction coefficient against the finger pads", gt=0)
     tag: TagConfig = param(default_factory=TagConfig, help="the AprilTag whose centre is the POM")
-    place_y_mm: float | None = param(None, "where the object's reference point is held, mm from the palm (default: hand.grasp_y_mm)", gt=0)
+    place_y_mm: float | None = param(default=None, help="where the object's reference point is held, mm from the palm (default: hand.grasp_y_mm)", gt=0)
 
     def __post_init__(self) -> None:
         if (self.shape is None) == (len(self.parts) == 0):

@@ -18,21 +18,21 @@ class CameraEffect:
     as a camera above the hand sees it, and the hardware backend's own AprilTag tracker measures
     the POM on the frame (noise, pose dependence, quantization and failed detections included)."""
 
-    enabled: bool = param(True, "measure the POM with the rendered camera and the tracker (else Gaussian noise)")
-    width: int = param(1024, "image width, px (the paper's camera: 1024 x 512)", gt=0)
-    height: int = param(512, "image height, px", gt=0)
-    fx: float = param(760.0, "focal length, px (a 68 degree horizontal field of view at 1024 px)", gt=0)
-    distance_mm: float = param(350.0, "camera to the tag's plane along the optical axis, mm", gt=0)
-    tag_size_mm: float = param(25.0, "edge of the tag's black square, mm", gt=0)
-    noise_std: float = param(3.0, "exposure (read and shot) noise per pixel, gray levels of 255", ge=0)
-    blur_px: float = param(0.8, "optical blur, Gaussian sigma in px", ge=0)
-    contrast: float = param(0.8, "tag contrast: 1 is black on white, less under uneven light", gt=0, le=1)
-    supersample: int = param(2, "render at this many times the resolution and average down (pixel integration)", ge=1)
-    roi_px: int = param(96, "the tracker looks at a square of this size around its last sighting, px", ge=32)
-    frames_per_observation: int = param(3, "POM = mean over this many frames after each step", ge=1)
-    max_retry_frames: int = param(10, "frames without a detection before 'tag lost' stops the run", ge=1)
-    quad_decimate: float = param(2.0, "the tracker's pupil-apriltags quad_decimate", ge=1)
-    min_decision_margin: float = param(20.0, "detections with a lower decision margin are ignored", ge=0)
+    enabled: bool = param(default=True, help="measure the POM with the rendered camera and the tracker (else Gaussian noise)")
+    width: int = param(default=1024, help="image width, px (the paper's camera: 1024 x 512)", gt=0)
+    height: int = param(default=512, help="image height, px", gt=0)
+    fx: float = param(default=760.0, help="focal length, px (a 68 degree horizontal field of view at 1024 px)", gt=0)
+    distance_mm: float = param(default=350.0, help="camera to the tag's plane along the optical axis, mm", gt=0)
+    tag_size_mm: float = param(default=25.0, help="edge of the tag's black square, mm", gt=0)
+    noise_std: float = param(default=3.0, help="exposure (read and shot) noise per pixel, gray levels of 255", ge=0)
+    blur_px: float = param(default=0.8, help="optical blur, Gaussian sigma in px", ge=0)
+    contrast: float = param(default=0.8, help="tag contrast: 1 is black on white, less under uneven light", gt=0, le=1)
+    supersample: int = param(default=2, help="render at this many times the resolution and average down (pixel integration)", ge=1)
+    roi_px: int = param(default=96, help="the tracker looks at a square of this size around its last sighting, px", ge=32)
+    frames_per_observation: int = param(default=3, help="POM = mean over this many frames after each step", ge=1)
+    max_retry_frames: int = param(default=10, help="frames without a detection before 'tag lost' stops the run", ge=1)
+    quad_decimate: float = param(default=2.0, help="the tracker's pupil-apriltags quad_decimate", ge=1)
+    min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ignored", ge=0)
 
 
 @params
@@ -40,11 +40,11 @@ class CalibrationEffect:
     """2. No hand-eye calibration: the camera is mounted a little off, differently in every
     session (drawn from the session's seed), and the POM is measured in its frame."""
 
-    enabled: bool = param(True, "mount the camera with a random error (else exactly above, aligned)")
-    tilt_deg: float = param(3.0, "rotation error about the camera's x and y axes, each uniform in +-, degrees", ge=0)
-    yaw_deg: float = param(5.0, "rotation error about the optical axis, uniform in +-, degrees", ge=0)
-    distance_mm: float = param(20.0, "working-distance error, uniform in +-, mm", ge=0)
-    offset_mm: float = param(15.0, "where the optical axis meets the hand, each axis uniform in +-, mm", ge=0)
+    enabled: bool = param(default=True, help="mount the camera with a random error (else exactly above, aligned)")
+    tilt_deg: float = param(default=3.0, help="rotation error about the camera's x and y axes, each uniform in +-, degrees", ge=0)
+    yaw_deg: float = param(default=5.0, help="rotation error about the optical axis, uniform in +-, degrees", ge=0)
+    distance_mm: float = param(default=20.0, help="working-distance error, uniform in +-, mm", ge=0)
+    offset_mm: float = param(default=15.0, help="where the optical axis meets the hand, each axis uniform in +-, mm", ge=0)
 
 
 @params
@@ -54,9 +54,9 @@ class ServoEffect:
     direction it came from). The steady-state error under tendon load (load / stiffness) is in
     both profiles: it is part of actuator.stiffness_N_per_mm."""
 
-    enabled: bool = param(True, "spool positions lag their targets on every reversal")
-    backlash_units: float = param(0.25, "gear backlash at the horn, degrees (= action units); XM430 e-Manual: 15 arcmin", ge=0)
-    deadband_units: float = param(0.2, "position-loop deadband, +- degrees around the goal", ge=0)
+    enabled: bool = param(default=True, help="spool positions lag their targets on every reversal")
+    backlash_units: float = param(default=0.25, help="gear backlash at the horn, degrees (= action units); XM430 e-Manual: 15 arcmin", ge=0)
+    deadband_units: float = param(default=0.2, help="position-loop deadband, +- degrees around the goal", ge=0)
 
 
 @params
@@ -64,19 +64,19 @@ class FrictionEffect:
     """4. Coulomb friction along the tendon path (pulleys, pins) and in the finger joints: a
     finger's position depends on the direction it came from (hysteresis)."""
 
-    enabled: bool = param(True, "add tendon and joint friction")
-    tendon_N: float = param(3.0, "friction along one finger's tendon, N (coupled fingers: times their number)", ge=0)
-    joint_Nm: float = param(0.004, "friction in each joint, N m (coupled fingers: times their number)", ge=0)
+    enabled: bool = param(default=True, help="add tendon and joint friction")
+    tendon_N: float = param(default=3.0, help="friction along one finger's tendon, N (coupled fingers: times their number)", ge=0)
+    joint_Nm: float = param(default=0.004, help="friction in each joint, N m (coupled fingers: times their number)", ge=0)
 
 
 @params
 class RegraspEffect:
     """5. A new grasp each run: a person hands the object in a little differently every time."""
 
-    enabled: bool = param(True, "vary placement, orientation and squeeze per run (seeded)")
-    offset_mm: float = param(3.0, "where the object is handed in, each axis uniform in +-, mm", ge=0)
-    angle_deg: float = param(10.0, "its orientation, uniform in +-, degrees", ge=0)
-    preload_units: float = param(8.0, "squeeze after contact, uniform in +- around grasp.preload_units, action units", ge=0)
+    enabled: bool = param(default=True, help="vary placement, orientation and squeeze per run (seeded)")
+    offset_mm: float = param(default=3.0, help="where the object is handed in, each axis uniform in +-, mm", ge=0)
+    angle_deg: float = param(default=10.0, help="its orientation, uniform in +-, degrees", ge=0)
+    preload_units: float = param(default=8.0, help="squeeze after contact, uniform in +- around grasp.preload_units, action units", ge=0)
 
 
 @params
@@ -94,9 +94,9 @@ class Effects:
 class Bump:
     """The object knocked: displaced in the plane and turned, in one step, then the hand settles."""
 
-    dx_mm: float = param(0.0, "displacement across the fingers, mm")
-    dy_mm: float = param(0.0, "displacement away from the palm, mm")
-    dtheta_deg: float = param(0.0, "rotation about the vertical, degrees")
+    dx_mm: float = param(default=0.0, help="displacement across the fingers, mm")
+    dy_mm: float = param(default=0.0, help="displacement away from the palm, mm")
+    dtheta_deg: float = param(default=0.0, help="rotation about the vertical, degrees")
 
 
 @params
@@ -106,9 +106,9 @@ class Event:
     coefficient: a slippery object), or weaker finger springs (scale of their stiffness)."""
 
     at_step: int = param(help="the action of the run (1 = the first) after which it happens", ge=1)
-    bump: Bump | None = param(None, "knock the object")
-    friction_scale: float | None = param(None, "multiply the object's friction coefficient", gt=0)
-    spring_scale: float | None = param(None, "multiply the stiffness of every finger spring", gt=0)
+    bump: Bump | None = param(default=None, help="knock the object")
+    friction_scale: float | None = param(default=None, help="multiply the object's friction coefficient", gt=0)
+    spring_scale: float | None = param(default=None, help="multiply the stiffness of every finger spring", gt=0)
 
     def __post_init__(self) -> None:
         given = [k for k in ("bump", "friction_scale", "spring_scale") if getattr(self, k) is not None]

@@ -5,8 +5,9 @@ to the tables. ``report`` draws every figure in FIGURES, in order."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 from selfid_cli.report.figures.initial_actions import fig_initial
 from selfid_cli.report.figures.overlays import fig_overlays
