@@ -249,8 +249,16 @@ class Session:
 
     def load_model(self) -> ManipulationModel | None:
         model = self._read_artifact(MODEL)
-        if model is not None and not isinstance(model, ManipulationModel):
+        if model is None:
+            return None
+        if not isinstance(model, ManipulationModel):
             raise UserError(f"{self.path / MODEL}: not a selfid model")
+        s = self.setup
+        # the hash says the file is the one saved; this says it fits the session it is in
+        if getattr(model, "control_dim_", None) != s.get("control_dim") or model.dims != s.get("pom_dims"):
+            raise UserError(f"{self.path / MODEL}: a model of {getattr(model, 'control_dim_', '?')} controls and "
+                            f"{model.dims}-D POM motions, but the session is {s.get('control_dim')} controls and "
+                            f"{s.get('pom_dims')}-D; refusing to load it")
         return model
 
     @contextlib.contextmanager

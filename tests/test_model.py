@@ -62,3 +62,21 @@ def test_fitting_is_deterministic_given_the_generator(rng):
     b = ManipulationModel(ModelParams()).fit(data, np.random.default_rng(7))
     q = rng.normal(size=(5, 2))
     assert np.array_equal(a.inverse(q), b.inverse(q))
+
+
+def test_a_saved_model_predicts_without_scikit_learn(tmp_path, rng):
+    """Tracing with a saved model must not pay for importing scikit-learn (about 1.4 s)."""
+    import subprocess
+    import sys
+
+    import joblib
+    U = rng.uniform(-2, 2, (20, 2))
+    model = ManipulationModel(ModelParams()).fit(Dataset(U, np.c_[U @ [[0.3, 0.1], [-0.2, 0.4]], np.zeros(20)],
+                                                         ["explore"] * 20), rng)
+    joblib.dump(model, tmp_path / "m.joblib")
+    q = np.array([[0.5, -0.5]])
+    code = ("import sys, joblib, numpy as np; m = joblib.load(sys.argv[1]); "
+            "print(repr(m.forward(np.array([[0.5, -0.5]]))[0].tolist())); assert 'sklearn' not in sys.modules")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m.joblib")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert np.allclose(eval(out.stdout), model.forward(q)[0], rtol=0, atol=0)

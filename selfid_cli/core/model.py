@@ -24,7 +24,8 @@ mean (a near-zero control for Gamma^-1). ``mean="constant"`` is the paper's plai
 
 ``predict`` is a fast posterior-mean path: cached weights, the kernel evaluated with numpy on the
 fitted hyperparameters; it equals scikit-learn's ``predict`` to rounding (tested). scikit-learn
-still does the fitting.
+does the fitting and is imported only then: a saved model holds the fast path's arrays and not
+the scikit-learn regressor, so tracing with a saved model needs numpy alone.
 """
 
 from __future__ import annotations
@@ -34,9 +35,6 @@ import warnings
 from typing import Literal
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
 from selfid_cli.core.params import ParamError, param, params
 
@@ -122,6 +120,9 @@ class GPMap:
         else:
             self.B_ = np.zeros((n_in + 1, Y.shape[1]))
         R = Y - A @ self.B_
+        from sklearn.exceptions import ConvergenceWarning
+        from sklearn.gaussian_process import GaussianProcessRegressor
+        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
         kernel = (ConstantKernel(1.0, (1e-3, 1e3))
                   * RBF(length_scale=np.ones(n_in), length_scale_bounds=self.params.length_scale_bounds)
                   + WhiteKernel(1e-2, noise_level_bounds=self.params.noise_bounds))
@@ -180,8 +181,18 @@ class GPMap:
         out += self._c
         return out
 
+    def __getstate__(self) -> dict:
+        # what is saved: the fast path's arrays, not the scikit-learn regressor (whose unpickling
+        # would import scikit-learn, about 1.4 s, into every command that only predicts)
+        state = self.__dict__.copy()
+        state.pop("gp_", None)
+        return state
+
     def predict_sklearn(self, X: np.ndarray) -> np.ndarray:
-        """Posterior mean through scikit-learn's ``predict`` (the reference for the fast path)."""
+        """Posterior mean through scikit-learn's ``predict`` (the reference for the fast path);
+        only on a map fitted in this process."""
+        if not hasattr(self, "gp_"):
+            raise ValueError("the scikit-learn regressor is not saved with a model: fit it in this process")
         Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
         resid = np.asarray(self.gp_.predict(Xs)).reshape(len(Xs), -1)
         return self._affine(Xs) + resid
@@ -195,7 +206,10 @@ class ManipulationModel:
     """Gamma (u -> dz) and Gamma^-1 (dz -> u), fitted on the same dataset (Alg. 2 line 13).
 
     dz has ``params.pom_dims`` coordinates (the leading ones of the POM motion, mm).
+    ``FORMAT``: the saved model's format (2: the fast path's arrays only, no scikit-learn object).
     """
+
+    FORMAT = 2
 
     def __init__(self, params: ModelParams):
         self.params = params
@@ -209,6 +223,7 @@ class ManipulationModel:
         self.inverse_ = GPMap(self.params).fit(dZ, data.U, int(seeds[1]))
         self.n_points_ = len(data)
         self.control_dim_ = data.U.shape[1]
+        self.format_ = self.FORMAT
         return self
 
     @property

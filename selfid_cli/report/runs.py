@@ -134,7 +134,7 @@ def load_run(path: Path) -> Run | None:
     reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
-    variant = f"{info.condition}/{info.variant}" if info.condition else info.variant
+    variant = f"{info.variant}@{info.condition}" if info.condition else info.variant
     return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
