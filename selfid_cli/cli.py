@@ -177,6 +177,22 @@ def hardware_check(config: str = typer.Option("model_o", "--config", "-c", help=
         raise typer.Exit(1)
 
 
+@hardware_app.command("emulate")
+def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of the emulated servos, comma-separated."),
+                     baud: int = typer.Option(57600, "--baud", help="Baud rate they answer at (silence at any other)."),
+                     seconds: Optional[float] = typer.Option(None, "--seconds", help="Stop after this many seconds "
+                                                             "(default: run until Ctrl-C)."),
+                     frames_dir: Optional[str] = typer.Option(None, "--frames-dir", help="Also write rendered frames "
+                                                              "of the tag of configs/model_o.yaml here, for camera.source."),
+                     frame_count: int = typer.Option(30, "--frame-count", help="Frames written to --frames-dir.")) -> None:
+    """Emulated XM430 servos on a pseudo-terminal: try the hardware backend without a hand.
+
+    Prints the port to put in servos.port, then answers dynamixel-sdk as the servos would.
+    """
+    from selfid_cli.plants.hardware import emulate
+    emulate.run(ids, baud, seconds, frames_dir, frame_count, out=out, err=err)
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     command = typer.main.get_command(app)

@@ -320,6 +320,36 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     assert code == 1 and "no servo answered at 1000000 baud" in out
 
 
+def test_hardware_emulate_prints_the_port_writes_frames_and_stops(cli, tmp_path):
+    code, out, err = cli("hardware", "emulate", "--ids", "1,2", "--seconds", "0.5",
+                         "--frames-dir", tmp_path / "frames", "--frame-count", "2")
+    assert code == 0, out + err
+    assert out.splitlines()[0].startswith("/dev/pts/") and "servos.port" in err
+    assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["frame0000.png", "frame0001.png"]
+    code, _, err = cli("hardware", "emulate", "--ids", "1,1", "--seconds", "0")
+    assert code == 2 and "distinct servo ids" in err
+
+
+def test_hardware_emulate_answers_the_sdk_until_ctrl_c(monkeypatch):
+    import os
+    import signal
+    import subprocess
+    import sys
+    monkeypatch.setattr("dynamixel_sdk.port_handler.LATENCY_TIMER", 100)  # as in the emu fixture
+    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "hardware", "emulate", "--ids", "4,5"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
+    try:
+        port_name = proc.stdout.readline().strip()  # printed once the servos answer
+        port, ph = _sdk(port_name)
+        assert [ph.ping(port, i)[:2] for i in (4, 5)] == [(1030, dxl.COMM_SUCCESS)] * 2
+        port.closePort()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+
+
 def test_torque_is_released_even_after_an_interrupted_transaction(hwcfg, emu):
     plant = HardwarePlant(hwcfg, source=SyntheticCamera(emu))
     plant.bus.port.is_using = True  # as dynamixel-sdk leaves it when Ctrl-C lands mid-reply

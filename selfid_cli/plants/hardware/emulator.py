@@ -8,9 +8,8 @@ Limit Error, and no answer at all when the port's baud rate is not the servos' (
 Each servo moves toward its goal at its profile velocity and, past a contact point, draws current
 in proportion to the squeeze until it stalls at its current limit.
 
-Used by the tests and for trying the hardware backend without a hand::
-
-    python -m selfid_cli.plants.hardware.emulator --ids 0,1,2,3      # prints the port to use
+Used by the tests and, through ``selfid hardware emulate`` (which prints the port to use), for
+trying the hardware backend without a hand.
 """
 
 from __future__ import annotations
@@ -476,24 +475,3 @@ class _Bus:
             self.status(servo, servo.write(addr, params[2:]))
         else:
             self.status(servo, ERR_INSTRUCTION)
-
-
-def main() -> None:  # pragma: no cover - a manual tool
-    import argparse
-    ap = argparse.ArgumentParser(description="Emulated Dynamixel XM430 servos on a pseudo-terminal.")
-    ap.add_argument("--ids", default="0,1,2,3")
-    ap.add_argument("--baud", type=int, default=57600)
-    ap.add_argument("--seconds", type=float, default=3600)
-    args = ap.parse_args()
-    servos = [EmulatedServo(int(i), position=float(900 + 300 * k), contact_at=float(1700 + 300 * k))
-              for k, i in enumerate(args.ids.split(","))]
-    with Protocol2Emulator(servos, baud=args.baud) as emu:
-        print(emu.port, flush=True)
-        try:
-            time.sleep(args.seconds)
-        except KeyboardInterrupt:
-            pass
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

@@ -1,4 +1,5 @@
-"""Render real tag36h11 images at known poses, for tests and for trying the tracker offline.
+"""Render real tag36h11 images at known poses, for tests and for trying the tracker offline
+(``selfid hardware emulate --frames-dir`` writes a folder of them for ``camera.source``).
 
 OpenCV's DICT_APRILTAG_36h11 markers are the official tags turned 180 degrees (NOTES.md), so
 the image is turned back before use. The tag (its black square of edge ``size_m``) lies in the
@@ -7,7 +8,11 @@ plane z = 0 of its own frame, centred on the origin; a pose (R, t) puts it in th
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+
+from selfid_cli.plants.hardware.config import CameraConfig
 
 
 def tag_image(tag_id: int, cells_px: int = 20) -> np.ndarray:
@@ -84,33 +89,19 @@ def rotation(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.ndar
     return Rz @ Ry @ Rx
 
 
-def main() -> None:  # pragma: no cover - a manual tool
-    """Write a folder of frames of one tag (for `camera.source: FOLDER` without a camera)."""
-    import argparse
-    from pathlib import Path
-
+def write_frames(folder: str | Path, count: int, camera: CameraConfig, tag_id: int = 0,
+                 size_mm: float = 30.0) -> Path:
+    """Write ``count`` PNG frames of tag ``tag_id`` (black square ``size_mm``) at about 0.3 m,
+    moving by a few mm and turning slightly from frame to frame, as seen by an undistorted
+    pinhole camera with ``camera``'s size and intrinsics: a folder for ``camera.source``."""
     import cv2
-
-    ap = argparse.ArgumentParser(description="Render frames of a tag36h11 at 0.3 m for trying the tracker.")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--count", type=int, default=30)
-    ap.add_argument("--tag-id", type=int, default=0)
-    ap.add_argument("--size-mm", type=float, default=30.0)
-    ap.add_argument("--width", type=int, default=1024)
-    ap.add_argument("--height", type=int, default=512)
-    ap.add_argument("--fx", type=float, default=800.0)
-    args = ap.parse_args()
-    out = Path(args.out)
+    out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    K = np.array([[args.fx, 0, args.width / 2], [0, args.fx, args.height / 2], [0, 0, 1.0]])
+    K = np.array([[camera.fx, 0, camera.cx], [0, camera.fy, camera.cy], [0, 0, 1.0]])
     rng = np.random.default_rng(0)
-    for i in range(args.count):
+    for i in range(count):
         t = np.array([0.004 * np.sin(i / 5), 0.003 * np.cos(i / 7), 0.3])
-        img = render(args.tag_id, args.size_mm / 1000, K, rotation(0.05, -0.04, 0.1 + 0.01 * i), t,
-                     args.width, args.height, noise_std=1.5, rng=rng)
+        img = render(tag_id, size_mm / 1000, K, rotation(0.05, -0.04, 0.1 + 0.01 * i), t,
+                     camera.width, camera.height, noise_std=1.5, rng=rng)
         cv2.imwrite(str(out / f"frame{i:04d}.png"), img)
-    print(out)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
+    return out
