@@ -14,8 +14,7 @@ from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config
-from selfid_cli.plants.hardware.emulator import (ERR_ACCESS, ERR_CRC, ERR_LENGTH, Protocol2Emulator,
-                                                 crc16, packet, stuff, unstuff)
+from selfid_cli.plants.hardware.emulator import Instruction, Protocol2Emulator, StatusError, crc16, packet, stuff, unstuff
 from selfid_cli.plants.hardware.plant import HardwarePlant
 from selfid_cli.plants.hardware.tracker import TagTracker
 
@@ -48,7 +47,7 @@ def _sdk(port, baud=57600):
 # -- the emulator, byte level, through dynamixel-sdk --------------------------------------------
 def test_crc_and_stuffing_helpers():
     # the example packet of the ROBOTIS e-manual: ping ID 1 -> FF FF FD 00 01 03 00 01 19 4E
-    assert packet(1, 0x01, b"") == bytes.fromhex("fffffd00010300011 94e".replace(" ", ""))
+    assert packet(1, Instruction.PING, b"") == bytes.fromhex("fffffd00010300011 94e".replace(" ", ""))
     assert crc16(bytes.fromhex("fffffd0001030001")) == 0x4E19
     assert stuff(b"\x01\xff\xff\xfd\x02") == b"\x01\xff\xff\xfd\xfd\x02"
     assert unstuff(stuff(b"\xff\xff\xfd\xfd\xff\xff\xfd")) == b"\xff\xff\xfd\xfd\xff\xff\xfd"
@@ -82,21 +81,21 @@ def test_sdk_41_sends_unstuffed_payloads_which_the_servo_misreads(emu):
     port, ph = _sdk(emu.port)
     value = struct.unpack("<I", b"\xff\xff\xfd\xfd")[0]
     comm, err = ph.write4ByteTxRx(port, 1, 100, value)
-    assert comm == dxl.COMM_SUCCESS and err & 0x7F == ERR_LENGTH
+    assert comm == dxl.COMM_SUCCESS and err & 0x7F == StatusError.DATA_LENGTH
     port.closePort()
 
 
 def test_crc_error_eeprom_refused_with_torque_on_and_alert_bit(emu):
     port, ph = _sdk(emu.port)
-    bad = bytearray(packet(1, 0x02, struct.pack("<HH", 132, 4)))
+    bad = bytearray(packet(1, Instruction.READ, struct.pack("<HH", 132, 4)))
     bad[-1] ^= 0xFF
     port.writePort(list(bad))
     time.sleep(0.05)
     reply = bytes(port.readPort(64))
-    assert reply[8] & 0x7F == ERR_CRC
+    assert reply[8] & 0x7F == StatusError.CRC
     assert ph.write1ByteTxRx(port, 1, 64, 1) == (dxl.COMM_SUCCESS, 0)  # torque on
     comm, err = ph.write1ByteTxRx(port, 1, 11, 3)  # operating mode is EEPROM
-    assert err & 0x7F == ERR_ACCESS
+    assert err & 0x7F == StatusError.ACCESS
     emu.servos[1].hardware_error = 1 << 5  # overload
     value, comm, err = ph.read1ByteTxRx(port, 1, 70)
     assert err & 0x80 and value == 1 << 5

@@ -14,7 +14,7 @@ from selfid_cli.errors import UserError
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.config import ServoConfig
 from selfid_cli.plants.hardware.control_tables import (HARDWARE_ERROR_BITS, P1_ERROR_BITS, TABLES, ControlTable,
-                                                        decode_bits)
+                                                        Torque, decode_bits)
 
 
 class HardwareSetupError(UserError):
@@ -155,7 +155,7 @@ class DynamixelBus:
         """
         t = self.table
         for i in self.ids:
-            self.write(i, "torque_enable", 0)
+            self.write(i, "torque_enable", Torque.OFF)
         for i in self.ids:
             lo, hi = limits[i]
             if t.protocol == 2.0:
@@ -181,7 +181,7 @@ class DynamixelBus:
         """Set goals to where each servo is, then enable torque (no jump when torque comes on)."""
         for i in self.ids:
             self.write(i, "goal_position", goals[i])
-            self.write(i, "torque_enable", 1)
+            self.write(i, "torque_enable", Torque.ON)
 
     def torque_off(self) -> list[str]:
         """Release every servo, trying all of them (twice) even if some fail, then a broadcast
@@ -199,7 +199,7 @@ class DynamixelBus:
         for i in self.ids:
             for _ in range(2):
                 try:
-                    self.write(i, "torque_enable", 0)
+                    self.write(i, "torque_enable", Torque.OFF)
                     failures.pop(i, None)
                     break
                 except Exception as exc:  # keep going: every servo must be tried
@@ -207,7 +207,7 @@ class DynamixelBus:
                     self.port.is_using = False
         try:  # and once more to everyone at once (no status packets for a broadcast)
             addr, _size = self.table.reg("torque_enable")
-            self.ph.write1ByteTxOnly(self.port, 0xFE, addr, 0)
+            self.ph.write1ByteTxOnly(self.port, _sdk().BROADCAST_ID, addr, Torque.OFF)
         except Exception:
             pass
         return list(failures.values())

@@ -3,11 +3,32 @@
 From the ROBOTIS e-manual (XM430-W210/W350, MX-28, RX-28) and shared/reference/NOTES.md.
 ``ticks_per_rev`` and ``max_position`` convert positions; ``stall_current_A`` (Protocol 2.0) or
 ``torque_limit_max`` (Protocol 1.0) turn the configured force limit into a register value.
+Register values with names (Operating Mode, Torque Enable) are IntEnums: they go on the wire as
+the plain numbers.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
+
+
+class OperatingMode(enum.IntEnum):
+    """XM430 Operating Mode (register 11, EEPROM)."""
+
+    CURRENT = 0
+    VELOCITY = 1
+    POSITION = 3                  # the factory setting; goals within the position limits
+    EXTENDED_POSITION = 4         # multi-turn: the position limits do not apply
+    CURRENT_BASED_POSITION = 5    # position control with a current limit: the limits do not apply either
+    PWM = 16
+
+
+class Torque(enum.IntEnum):
+    """Torque Enable (XM430 register 64, MX/RX register 24)."""
+
+    OFF = 0
+    ON = 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,7 +43,7 @@ class ControlTable:
     current_unit_A: float = 0.0    # Protocol 2.0: ampere per unit of Current Limit / Present Current
     stall_current_A: float = 0.0   # Protocol 2.0: stall current at 12 V
     torque_limit_max: int = 0      # Protocol 1.0: Torque Limit full scale
-    position_mode: int | None = None  # Operating Mode value used (Protocol 2.0)
+    position_mode: OperatingMode | None = None  # Operating Mode used (Protocol 2.0)
     speed_unit_rpm: float = 0.229  # rev/min per unit of Profile Velocity (XM) or Moving Speed (MX/RX)
 
     def reg(self, name: str) -> tuple[int, int]:
@@ -44,7 +65,7 @@ XM430 = ControlTable(
         "present_current": (126, 2), "present_velocity": (128, 4), "present_position": (132, 4),
         "present_input_voltage": (144, 2), "present_temperature": (146, 1),
     },
-    current_unit_A=0.00269, stall_current_A=2.3, position_mode=5,  # 5: current-based position control
+    current_unit_A=0.00269, stall_current_A=2.3, position_mode=OperatingMode.CURRENT_BASED_POSITION,
 )
 
 MX28_P1 = ControlTable(

@@ -15,13 +15,10 @@ Modules: ``packets`` (CRC, stuffing, framing), ``servo`` (one XM430: control tab
 ``server`` (the process behind the pseudo-terminal, and the test's view of its servos).
 """
 
-from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, ERR_ACCESS, ERR_CRC, ERR_INSTRUCTION,
-                                                         ERR_LENGTH, ERR_LIMIT, ERR_RANGE, ERR_RESULT, HEADER,
-                                                         INST_PING, INST_READ, INST_STATUS, INST_SYNC_READ,
-                                                         INST_SYNC_WRITE, INST_WRITE, crc16, packet, stuff, unstuff)
+from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADER, Instruction, StatusError, crc16,
+                                                         packet, stuff, unstuff)
 from selfid_cli.plants.hardware.emulator.server import Protocol2Emulator, ServoView
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
 
-__all__ = ["ALERT", "BROADCAST", "ERR_ACCESS", "ERR_CRC", "ERR_INSTRUCTION", "ERR_LENGTH", "ERR_LIMIT", "ERR_RANGE",
-           "ERR_RESULT", "HEADER", "INST_PING", "INST_READ", "INST_STATUS", "INST_SYNC_READ", "INST_SYNC_WRITE",
-           "INST_WRITE", "EmulatedServo", "Protocol2Emulator", "ServoView", "crc16", "packet", "stuff", "unstuff"]
+__all__ = ["ALERT", "BROADCAST", "HEADER", "EmulatedServo", "Instruction", "Protocol2Emulator", "ServoView",
+           "StatusError", "crc16", "packet", "stuff", "unstuff"]

@@ -3,13 +3,36 @@ stuffing (FF FF FD -> FF FF FD FD, so the header pattern never appears inside a 
 
 from __future__ import annotations
 
+import enum
 import struct
 
 HEADER = b"\xff\xff\xfd\x00"
-INST_PING, INST_READ, INST_WRITE, INST_SYNC_READ, INST_SYNC_WRITE, INST_STATUS = 0x01, 0x02, 0x03, 0x82, 0x83, 0x55
-ERR_RESULT, ERR_INSTRUCTION, ERR_CRC, ERR_RANGE, ERR_LENGTH, ERR_LIMIT, ERR_ACCESS = 1, 2, 3, 4, 5, 6, 7
-ALERT = 0x80
-BROADCAST = 0xFE
+ALERT = 0x80      # bit 7 of a status packet's error byte: a hardware error is set (read register 70)
+BROADCAST = 0xFE  # the id every servo listens to
+
+
+class Instruction(enum.IntEnum):
+    """The instructions the emulated servos answer (and STATUS, the one they send)."""
+
+    PING = 0x01
+    READ = 0x02
+    WRITE = 0x03
+    SYNC_READ = 0x82
+    SYNC_WRITE = 0x83
+    STATUS = 0x55
+
+
+class StatusError(enum.IntEnum):
+    """Bits 0-6 of a status packet's error byte (bit 7 is ``ALERT``)."""
+
+    NONE = 0
+    RESULT_FAIL = 1
+    INSTRUCTION = 2
+    CRC = 3
+    DATA_RANGE = 4
+    DATA_LENGTH = 5
+    DATA_LIMIT = 6
+    ACCESS = 7
 
 
 def _crc_table() -> list[int]:

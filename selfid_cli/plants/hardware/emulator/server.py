@@ -10,10 +10,9 @@ import termios
 import time
 import tty
 
-from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, ERR_ACCESS, ERR_CRC, ERR_INSTRUCTION,
-                                                         ERR_LENGTH, HEADER, INST_PING, INST_READ, INST_STATUS,
-                                                         INST_SYNC_READ, INST_SYNC_WRITE, INST_WRITE, crc16, packet,
-                                                         unstuff)
+from selfid_cli.plants.hardware.control_tables import XM430
+from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADER, Instruction, StatusError, crc16,
+                                                         packet, unstuff)
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
 
 _BAUD_CODE = {9600: 0, 57600: 1, 115200: 2, 1000000: 3, 2000000: 4, 3000000: 5, 4000000: 6, 4500000: 7}
@@ -220,10 +219,10 @@ class _Bus:
         self.log_q.put(("tx", data))
         os.write(self.master, data)
 
-    def status(self, servo: EmulatedServo, error: int, params: bytes = b"") -> None:
+    def status(self, servo: EmulatedServo, error: StatusError, params: bytes = b"") -> None:
         alert = ALERT if servo.hardware_error else 0
         self.exchange(0.0)  # what the test reads is up to date before the answer arrives
-        self.send(packet(servo.id, INST_STATUS, bytes([error | alert]) + params))
+        self.send(packet(servo.id, Instruction.STATUS, bytes([error | alert]) + params))
 
     def handle(self, pkt: bytes) -> None:
         sid = pkt[4]
@@ -232,15 +231,15 @@ class _Bus:
         servo = self.servos.get(sid)
         if not crc_ok:
             if servo is not None:
-                self.status(servo, ERR_CRC)
+                self.status(servo, StatusError.CRC)
             return
         inst, params = body[0], body[1:]
-        if inst == INST_PING:
+        if inst == Instruction.PING:
             targets = [servo] if servo else (list(self.servos.values()) if sid == BROADCAST else [])
             for s in targets:
-                self.status(s, 0, struct.pack("<HB", s.model_number, s.table[6]))
+                self.status(s, StatusError.NONE, struct.pack("<HB", s.model_number, s.read(*XM430.reg("firmware_version"))[0]))
             return
-        if inst == INST_SYNC_WRITE and sid == BROADCAST:
+        if inst == Instruction.SYNC_WRITE and sid == BROADCAST:
             if len(params) < 4:
                 return
             addr, size = struct.unpack("<HH", params[:4])
@@ -252,31 +251,31 @@ class _Bus:
                 if s is not None:
                     s.write(addr, rest[i + 1:i + 1 + size])
             return
-        if inst == INST_SYNC_READ and sid == BROADCAST:
+        if inst == Instruction.SYNC_READ and sid == BROADCAST:
             if len(params) < 4:
                 return
             addr, size = struct.unpack("<HH", params[:4])
             for i in params[4:]:
                 s = self.servos.get(i)
                 if s is not None:
-                    self.status(s, 0, s.read(addr, size))
+                    self.status(s, StatusError.NONE, s.read(addr, size))
             return
         if servo is None:
             return  # not addressed to us: silence, as on a real bus
-        if inst == INST_READ:
+        if inst == Instruction.READ:
             if len(params) != 4:
-                self.status(servo, ERR_LENGTH)
+                self.status(servo, StatusError.DATA_LENGTH)
                 return
             addr, size = struct.unpack("<HH", params)
             if addr + size > len(servo.table):
-                self.status(servo, ERR_ACCESS)
+                self.status(servo, StatusError.ACCESS)
                 return
-            self.status(servo, 0, servo.read(addr, size))
-        elif inst == INST_WRITE:
+            self.status(servo, StatusError.NONE, servo.read(addr, size))
+        elif inst == Instruction.WRITE:
             if len(params) < 3:
-                self.status(servo, ERR_LENGTH)
+                self.status(servo, StatusError.DATA_LENGTH)
                 return
             addr = struct.unpack("<H", params[:2])[0]
             self.status(servo, servo.write(addr, params[2:]))
         else:
-            self.status(servo, ERR_INSTRUCTION)
+            self.status(servo, StatusError.INSTRUCTION)

@@ -5,8 +5,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from selfid_cli.plants.hardware.control_tables import XM430
-from selfid_cli.plants.hardware.emulator.packets import ERR_ACCESS, ERR_LENGTH, ERR_LIMIT, ERR_RANGE
+from selfid_cli.plants.hardware.control_tables import XM430, OperatingMode, Torque
+from selfid_cli.plants.hardware.emulator.packets import StatusError
+
+
+_MODES = frozenset(OperatingMode)
+# extended and current-based position: goals anywhere in +-256 turns, the position limits do not apply
+_UNLIMITED_MODES = (OperatingMode.EXTENDED_POSITION, OperatingMode.CURRENT_BASED_POSITION)
 
 
 @dataclasses.dataclass
@@ -28,7 +33,7 @@ class EmulatedServo:
         self._w(XM430.reg("firmware_version"), 46)
         self._w(XM430.reg("id"), self.id)
         self._w(XM430.reg("baud_rate"), 1)
-        self._w(XM430.reg("operating_mode"), 3)
+        self._w(XM430.reg("operating_mode"), OperatingMode.POSITION)
         self._w(XM430.reg("current_limit"), 1193)
         self._w(XM430.reg("max_position_limit"), 4095)
         self._w(XM430.reg("min_position_limit"), 0)
@@ -50,7 +55,7 @@ class EmulatedServo:
 
     @property
     def torque(self) -> bool:
-        return self.table[XM430.reg("torque_enable")[0]] == 1
+        return self.table[XM430.reg("torque_enable")[0]] == Torque.ON
 
     def read(self, addr: int, length: int) -> bytes:
         self.table[XM430.reg("hardware_error_status")[0]] = self.hardware_error
@@ -59,7 +64,6 @@ class EmulatedServo:
 
     READ_ONLY = ("model_number", "firmware_version", "hardware_error_status", "moving", "moving_status",
                  "present_current", "present_velocity", "present_position", "present_input_voltage", "present_temperature")
-    MODES = (0, 1, 3, 4, 5, 16)
 
     def _field(self, name: str, addr: int, data: bytes) -> int | None:
         """The value a write of ``data`` at ``addr`` gives register ``name``, if it covers it."""
@@ -68,41 +72,41 @@ class EmulatedServo:
             return int.from_bytes(data[a - addr:a - addr + size], "little", signed=True)
         return None
 
-    def write(self, addr: int, data: bytes) -> int:
-        """Write ``data`` at ``addr``; returns the status error code (0 = ok), as an XM430 would."""
+    def write(self, addr: int, data: bytes) -> StatusError:
+        """Write ``data`` at ``addr``; returns the status error, as an XM430 would."""
         if addr + len(data) > len(self.table) or not data:
-            return ERR_ACCESS
+            return StatusError.ACCESS
         end = addr + len(data)
         for a, size in XM430.registers.values():  # a write must not cut a register in two
             if a < addr < a + size or a < end < a + size:
-                return ERR_LENGTH
+                return StatusError.DATA_LENGTH
         for name in self.READ_ONLY:
             a, size = XM430.reg(name)
             if addr < a + size and a < end:
-                return ERR_ACCESS
+                return StatusError.ACCESS
         if addr < XM430.eeprom_end and self.torque:
-            return ERR_ACCESS  # EEPROM is writable only with torque off
+            return StatusError.ACCESS  # EEPROM is writable only with torque off
         mode = self._field("operating_mode", addr, data)
-        if mode is not None and mode not in self.MODES:
-            return ERR_RANGE
+        if mode is not None and mode not in _MODES:
+            return StatusError.DATA_RANGE
         cur = self._field("current_limit", addr, data)
         if cur is not None and not 0 <= cur <= 1193:
-            return ERR_RANGE
+            return StatusError.DATA_RANGE
         vel = self._field("profile_velocity", addr, data)
         if vel is not None and not 0 <= vel <= self._r(XM430.reg("velocity_limit")):
-            return ERR_LIMIT
+            return StatusError.DATA_LIMIT
         goal = self._field("goal_position", addr, data)
         if goal is not None:
-            if self._r(XM430.reg("operating_mode")) in (4, 5):  # extended / current-based position:
-                lo, hi = -1048575, 1048575                         # the position limits do not apply
+            if self._r(XM430.reg("operating_mode")) in _UNLIMITED_MODES:
+                lo, hi = -1048575, 1048575
             else:
                 lo, hi = self._r(XM430.reg("min_position_limit")), self._r(XM430.reg("max_position_limit"))
             if not lo <= goal <= hi:
-                return ERR_LIMIT
+                return StatusError.DATA_LIMIT
         self.table[addr:addr + len(data)] = data
         if self.hardware_error:  # a servo in shutdown keeps its torque off until rebooted
-            self.table[XM430.reg("torque_enable")[0]] = 0
-        return 0
+            self.table[XM430.reg("torque_enable")[0]] = Torque.OFF
+        return StatusError.NONE
 
     # -- physics ----------------------------------------------------------------------------
     def _sync_present(self, velocity: float, current_mA: float, profile: bool = False) -> None:
@@ -119,13 +123,13 @@ class EmulatedServo:
 
     def advance(self, dt: float) -> None:
         if self.hardware_error:
-            self.table[XM430.reg("torque_enable")[0]] = 0
+            self.table[XM430.reg("torque_enable")[0]] = Torque.OFF
         if not self.torque:
             self._sync_present(0.0, 0.0)
             return
         goal = self._r(XM430.reg("goal_position"), signed=True)
         prof = self._r(XM430.reg("profile_velocity"))
-        rpm = min(self.max_rpm, prof * 0.229) if prof else self.max_rpm
+        rpm = min(self.max_rpm, prof * XM430.speed_unit_rpm) if prof else self.max_rpm
         rate = rpm / 60.0 * XM430.ticks_per_rev  # ticks per second
         limit_mA = min(self._r(XM430.reg("current_limit")), self._r(XM430.reg("goal_current"))) * XM430.current_unit_A * 1000
         target = float(goal)
@@ -135,5 +139,5 @@ class EmulatedServo:
             target = min(target, stall)
         step = max(-rate * dt, min(rate * dt, target - self.position))
         self.position += step
-        velocity = step / dt / XM430.ticks_per_rev * 60 / 0.229 if dt > 0 else 0.0
+        velocity = step / dt / XM430.ticks_per_rev * 60 / XM430.speed_unit_rpm if dt > 0 else 0.0
         self._sync_present(velocity, self.current_mA(self.position), profile=abs(target - self.position) > 0.5)
