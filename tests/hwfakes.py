@@ -14,7 +14,7 @@ def hand_servos():
             EmulatedServo(2, position=900.0, contact_at=1400.0), EmulatedServo(3, position=1400.0, contact_at=1950.0)]
 
 
-def hw_yaml(port: str, baud: int = 57600, tag_id: int = 0, start: str = "close") -> str:
+def hw_yaml(port: str, baud: int = 57600, start: str = "close") -> str:
     return f"""servos:
   port: {port}
   baud: {baud}
@@ -40,7 +40,7 @@ camera:
   cx: 320.0
   cy: 240.0
 tracker:
-  tag_id: {tag_id}
+  tag_id: 0
   tag_size_mm: 30.0
   frames_per_observation: 2
   max_retry_frames: 5
@@ -48,17 +48,16 @@ tracker:
 
 
 class SyntheticCamera:
-    """Frames of a tag at 0.3 m whose position follows the emulated servos (a made-up but smooth,
+    """Frames of tag 0 (30 mm) at 0.3 m whose position follows the emulated servos (a made-up but smooth,
     nonlinear hand: fingers minus thumb moves it sideways, their sum toward the palm)."""
 
     description = "synthetic camera"
 
-    def __init__(self, emu: Protocol2Emulator, cam: CameraConfig = None, tag_id: int = 0, visible: bool = True):
+    def __init__(self, emu: Protocol2Emulator):
         self.emu = emu
-        self.cam = cam or CameraConfig(width=640, height=480, fx=600.0, fy=600.0, cx=320.0, cy=240.0)
+        self.cam = CameraConfig(width=640, height=480, fx=600.0, fy=600.0, cx=320.0, cy=240.0)  # as in hw_yaml
         self.K = np.array([[self.cam.fx, 0, self.cam.cx], [0, self.cam.fy, self.cam.cy], [0, 0, 1.0]])
-        self.tag_id = tag_id
-        self.visible = visible
+        self.visible = True  # a test hides the tag by setting it False
         self.frames = 0
         self.rng = np.random.default_rng(0)
 
@@ -76,7 +75,7 @@ class SyntheticCamera:
         R, t = self.pose()
         if not self.visible:
             t = t + np.array([1.0, 0.0, 0.0])  # far out of view
-        return tagrender.render(self.tag_id, 0.03, self.K, R, t, self.cam.width, self.cam.height,
+        return tagrender.render(0, 0.03, self.K, R, t, self.cam.width, self.cam.height,
                                 noise_std=1.0, rng=self.rng)
 
     def close(self):

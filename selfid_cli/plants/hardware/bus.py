@@ -42,9 +42,7 @@ class DynamixelBus:
         self.ids = [m.id for m in cfg.motors]
         self.port = None
         self.ph = None
-        self.models: dict[int, int] = {}
-        self.last_errors: dict[int, int] = {}
-        self.retries = 0
+        self.last_errors: dict[int, int] = {}  # Protocol 1.0: error bits of the status packets since the last check
 
     # -- connection -------------------------------------------------------------------------
     def open(self) -> None:
@@ -111,7 +109,6 @@ class DynamixelBus:
                 raise HardwareSetupError(f"servo id {i} is model number {model}, not a {self.table.name} "
                                          f"({', '.join(f'{n}={m}' for n, m in self.table.model_numbers.items())}); "
                                          "check servos.model")
-        self.models = found
         if self.table.protocol == 2.0:
             for i in self.ids:
                 latched = decode_bits(self.read(i, "hardware_error_status"), HARDWARE_ERROR_BITS)
@@ -134,7 +131,6 @@ class DynamixelBus:
             value, comm, error = fn(self.port, dxl_id, addr)
             if comm == sdk.COMM_SUCCESS or attempt == self.READ_ATTEMPTS - 1:
                 break
-            self.retries += 1
         self._result(f"read {name}", dxl_id, comm, error)
         if signed and value >= 1 << (8 * size - 1):
             value -= 1 << (8 * size)
@@ -244,7 +240,6 @@ class DynamixelBus:
             except PlantFault:
                 if attempt == self.READ_ATTEMPTS - 1:
                     raise
-                self.retries += 1
         raise AssertionError("unreachable")
 
     def _read_state(self) -> dict[int, tuple[int, int, bool]]:

@@ -44,19 +44,19 @@ class VideoSource:
         cv2 = _cv2()
         src = cfg.source
         target: int | str = int(src) if src.isdigit() else src
-        self.is_camera = isinstance(target, int) or src.startswith("/dev/")
+        is_camera = isinstance(target, int) or src.startswith("/dev/")
         self.cap = cv2.VideoCapture(target)
         if not self.cap.isOpened():
             from selfid_cli.errors import UserError
             raise UserError(f"cannot open camera source {src!r} (camera.source: an index, /dev/videoN, a video file "
                             "or an image folder)")
-        if self.is_camera:
+        if is_camera:
             self.cap.set(cv2.CAP_PROP_FRAME_WIDTH, cfg.width)
             self.cap.set(cv2.CAP_PROP_FRAME_HEIGHT, cfg.height)
             self.cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # keep the freshest frame, not a stale queue
-        self.description = f"{'camera' if self.is_camera else 'video'} {src}"
-        self.flush_frames = cfg.flush_frames if self.is_camera else 0
-        for _ in range(cfg.warmup_frames if self.is_camera else 0):
+        self.description = f"{'camera' if is_camera else 'video'} {src}"
+        self.flush_frames = cfg.flush_frames if is_camera else 0
+        for _ in range(cfg.warmup_frames if is_camera else 0):
             self.cap.read()
 
     def fresh(self) -> None:

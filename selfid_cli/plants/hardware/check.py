@@ -68,7 +68,7 @@ def _servos(cfg, console) -> bool:
     return ok
 
 
-def _camera(cfg, frames: int, console) -> tuple[bool, np.ndarray | None]:
+def _camera(cfg, frames: int, console) -> bool:
     from selfid_cli.plants.hardware.tracker import TagTracker
     cam = cfg.camera
     console.print(f"camera: {cam.source} ({cam.width}x{cam.height}, fx {cam.fx:g} fy {cam.fy:g})")
@@ -76,7 +76,7 @@ def _camera(cfg, frames: int, console) -> tuple[bool, np.ndarray | None]:
         source = open_source(cam)
     except UserError as exc:
         console.print(f"  [red]problem[/red]: {exc}")
-        return False, None
+        return False
     try:
         import time
         tracker = TagTracker(cfg.tracker, cam, source)
@@ -98,14 +98,14 @@ def _camera(cfg, frames: int, console) -> tuple[bool, np.ndarray | None]:
         if not seen:
             console.print(f"  [red]problem[/red]: no tag {cfg.tracker.tag_id} found (is it in view, lit, "
                           f"{cfg.tracker.tag_size_mm:g} mm, family {cfg.tracker.family}?)")
-            return False, None
+            return False
         p = np.array(pos)
         console.print(f"  POM {np.round(p.mean(axis=0), 2).tolist()} mm (camera frame), spread "
                       f"{np.round(p.std(axis=0), 3).tolist()} mm over {seen} frames")
-        return True, p.mean(axis=0)
+        return True
     except PlantFault as exc:
         console.print(f"  [red]problem[/red]: {exc}")
-        return False, None
+        return False
     finally:
         source.close()
 
@@ -136,7 +136,7 @@ def _jog(cfg, console, units: float = 3.0) -> bool:
 def run(config: str, jog: bool, frames: int, console) -> bool:
     cfg = load_hardware_config(config)
     ok = _servos(cfg, console)
-    cam_ok, _ = _camera(cfg, frames, console)
+    cam_ok = _camera(cfg, frames, console)
     ok = ok and cam_ok
     if jog and ok:
         ok = _jog(cfg, console)

@@ -8,7 +8,6 @@ action unit is ``degrees_per_unit`` degrees of servo rotation (1 by default, as 
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Literal
 
 from selfid_cli.core.params import ParamError, param, params

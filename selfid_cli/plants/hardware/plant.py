@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 from selfid_cli.core.plant import Observation, PlantBase, PlantFault, PlantStatus
-from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
+from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
 from selfid_cli.plants.hardware.tracker import TagTracker
@@ -263,5 +263,3 @@ class HardwarePlant(PlantBase):
         if previous is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
-
-__all__ = ["HardwarePlant", "HardwareSetupError"]

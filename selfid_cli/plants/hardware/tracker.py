@@ -39,14 +39,12 @@ def detector(cfg: TrackerConfig):
 
 @dataclasses.dataclass(frozen=True)
 class TagSighting:
-    """One detection: centre and corners in px, translation (mm) and rotation in the camera frame."""
+    """One detection: centre in px (OpenCV's pixel convention), translation (mm) and rotation in
+    the camera frame."""
 
     center_px: np.ndarray
-    corners_px: np.ndarray
     position_mm: np.ndarray
     rotation: np.ndarray
-    decision_margin: float
-    hamming: int
 
 
 class TagTracker:
@@ -54,13 +52,12 @@ class TagTracker:
         self.cfg = cfg
         self.cam = cam
         self.source = source
-        self.K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
-        self.dist = np.asarray(cam.distortion, dtype=float)
         self._maps = None
-        if np.any(self.dist != 0):  # undistortion maps computed once, applied to every frame
+        dist = np.asarray(cam.distortion, dtype=float)
+        if np.any(dist != 0):  # undistortion maps computed once, applied to every frame
             import cv2
-            self._maps = cv2.initUndistortRectifyMap(self.K, self.dist, None, self.K, (cam.width, cam.height),
-                                                     cv2.CV_16SC2)
+            K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
+            self._maps = cv2.initUndistortRectifyMap(K, dist, None, K, (cam.width, cam.height), cv2.CV_16SC2)
         self.detector = detector(cfg)
 
     def sight(self, frame: np.ndarray) -> TagSighting | None:
@@ -72,7 +69,7 @@ class TagTracker:
             import cv2
             frame = cv2.remap(frame, self._maps[0], self._maps[1], cv2.INTER_LINEAR)
         # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
-        # principal point in its convention, and report centres and corners in OpenCV's
+        # principal point in its convention, and report the centre in OpenCV's
         dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
                                     camera_params=(self.cam.fx, self.cam.fy, self.cam.cx + 0.5, self.cam.cy + 0.5),
                                     tag_size=self.cfg.tag_size_mm / 1000.0)
@@ -82,10 +79,8 @@ class TagTracker:
             return None  # absent, or two tags with the POM's id: ambiguous
         d = mine[0]
         return TagSighting(center_px=np.asarray(d.center, dtype=float) - 0.5,
-                           corners_px=np.asarray(d.corners, dtype=float) - 0.5,
                            position_mm=np.asarray(d.pose_t, dtype=float).ravel() * 1000.0,
-                           rotation=np.asarray(d.pose_R, dtype=float), decision_margin=float(d.decision_margin),
-                           hamming=int(d.hamming))
+                           rotation=np.asarray(d.pose_R, dtype=float))
 
     def pom(self) -> np.ndarray:
         """The POM (3,), mm, camera frame: mean over ``frames_per_observation`` fresh sightings."""

@@ -15,8 +15,8 @@ from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADE
                                                          packet, unstuff)
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
 
-_BAUD_CODE = {9600: 0, 57600: 1, 115200: 2, 1000000: 3, 2000000: 4, 3000000: 5, 4000000: 6, 4500000: 7}
-_TERMIOS_SPEED = {getattr(termios, f"B{b}"): b for b in _BAUD_CODE if hasattr(termios, f"B{b}")}
+_BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)  # the XM430's
+_TERMIOS_SPEED = {getattr(termios, f"B{b}"): b for b in _BAUD_RATES if hasattr(termios, f"B{b}")}
 
 
 _SLOTS = 6  # per servo in shared memory: position, torque, hardware error, model number, set-position value, flag
