@@ -1,9 +1,12 @@
 """The hardware backend against a byte-level Protocol 2.0 emulator (through the real
-dynamixel-sdk) and synthetic camera frames of real tag36h11 images."""
+dynamixel-sdk) and synthetic camera frames of real tag36h11 images.
+
+No fixed sleeps: the emulator runs in its own process, so a test waits for the state it expects
+(``emu.wait_until``), and setting an emulated servo's state returns once it is applied.
+"""
 
 import dataclasses
 import struct
-import time
 
 import numpy as np
 import pytest
@@ -44,6 +47,25 @@ def _sdk(port, baud=57600):
     return ph_port, dxl.PacketHandler(2.0)
 
 
+def _read_reply(emu, port, n: int) -> bytes:
+    """The next n bytes from the port, as they arrive."""
+    got = bytearray()
+    emu.wait_until(lambda: got.extend(port.readPort(n - len(got))) or len(got) >= n, what=f"{n} bytes of reply")
+    return bytes(got)
+
+
+def _still(emu) -> None:
+    """Wait until no emulated servo moves (its motion profile has ended)."""
+    emu.wait_until(lambda: not any(v.moving for v in emu.servos.values()), what="the servos to stop")
+
+
+def _released(emu) -> bool:
+    """Torque off on every servo. A confirmed write is published before its status packet, the
+    broadcast that ends torque_off a cycle later: wait for it rather than sleep."""
+    emu.wait_until(lambda: not any(v.torque for v in emu.servos.values()), what="torque off on every servo")
+    return True
+
+
 # -- the emulator, byte level, through dynamixel-sdk --------------------------------------------
 def test_crc_and_stuffing_helpers():
     # the example packet of the ROBOTIS e-manual: ping ID 1 -> FF FF FD 00 01 03 00 01 19 4E
@@ -67,11 +89,20 @@ def test_ping_read_write_through_the_sdk(emu):
 
 def test_status_packets_are_stuffed_and_the_sdk_unstuffs_them(emu):
     emu.servos[2].position = float(0x00FDFFFF)  # present position bytes FF FF FD 00 need stuffing
-    time.sleep(0.05)
     port, ph = _sdk(emu.port)
     value, comm, err = ph.read4ByteTxRx(port, 2, 132)
     assert comm == dxl.COMM_SUCCESS and value == 0x00FDFFFF
-    assert any(d == "tx" and b"\xff\xff\xfd\xfd" in pkt[7:] for d, pkt in emu.log)
+    emu.wait_until(lambda: any(d == "tx" and b"\xff\xff\xfd\xfd" in pkt[7:] for d, pkt in emu.log),
+                   what="a stuffed status packet in the log")
+    port.closePort()
+
+
+def test_a_setting_is_applied_when_the_setter_returns(emu):
+    emu.servos[1].position = 1234.0  # torque off: the servo stays where it was put
+    assert emu.servos[1].position == 1234.0  # published by the cycle that applied it
+    emu.servos[1].hardware_error = 1 << 5
+    port, ph = _sdk(emu.port)
+    assert ph.read1ByteTxRx(port, 1, 70) == (1 << 5, dxl.COMM_SUCCESS, 0x80)  # the Alert bit with it
     port.closePort()
 
 
@@ -90,9 +121,8 @@ def test_crc_error_eeprom_refused_with_torque_on_and_alert_bit(emu):
     bad = bytearray(packet(1, Instruction.READ, struct.pack("<HH", 132, 4)))
     bad[-1] ^= 0xFF
     port.writePort(list(bad))
-    time.sleep(0.05)
-    reply = bytes(port.readPort(64))
-    assert reply[8] & 0x7F == StatusError.CRC
+    reply = _read_reply(emu, port, 11)  # a status packet without parameters
+    assert reply[4] == 1 and reply[7] == Instruction.STATUS and reply[8] & 0x7F == StatusError.CRC
     assert ph.write1ByteTxRx(port, 1, 64, 1) == (dxl.COMM_SUCCESS, 0)  # torque on
     comm, err = ph.write1ByteTxRx(port, 1, 11, 3)  # operating mode is EEPROM
     assert err & 0x7F == StatusError.ACCESS
@@ -110,7 +140,8 @@ def test_sync_write_and_sync_read(emu):
     sw.addParam(1, list(struct.pack("<i", 1300)))
     sw.addParam(2, list(struct.pack("<i", 1000)))
     assert sw.txPacket() == dxl.COMM_SUCCESS
-    time.sleep(0.3)
+    emu.wait_until(lambda: (round(emu.servos[1].position), round(emu.servos[2].position)) == (1300, 1000)
+                   and not emu.servos[1].moving and not emu.servos[2].moving, what="servos 1 and 2 at their goals")
     sr = dxl.GroupSyncRead(port, ph, 132, 4)
     sr.addParam(1)
     sr.addParam(2)
@@ -161,7 +192,7 @@ def test_plant_clips_goals_and_steps_and_releases_torque(hwcfg, emu):
             a, b = plant._limits(m)
             assert a <= goals[m.id] <= b
         assert plant.status().load_units == "fraction"
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
@@ -171,7 +202,7 @@ def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
             plant.execute(np.array([1.0, 1.0]))
             emu.servos[3].hardware_error = 1 << 5
             plant.execute(np.array([1.0, 1.0]))
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 def test_lost_tag_stops_and_releases(hwcfg, emu):
@@ -180,7 +211,7 @@ def test_lost_tag_stops_and_releases(hwcfg, emu):
         with HardwarePlant(hwcfg, source=cam) as plant:
             cam.visible = False
             plant.execute(np.array([1.0, 0.0]))
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 # -- the camera and tracker -------------------------------------------------------------------
@@ -275,7 +306,7 @@ def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, c
                               "--config", str(run), "-q")
     assert code == 0, out + err
     assert "backend hardware" in out and "6 exploratory" in out
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))  # released at the end
+    assert _released(emu)  # released at the end
     from selfid_cli.mcaplog import read_log
     from selfid_cli.session import Session
     s = Session.open(tmp_path / "s")
@@ -300,7 +331,7 @@ def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu,
                               "--config", str(run), "-q")
     assert code == 1
     assert "status    fault" in out and "servo 1: overheating" in out
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, cli):
@@ -313,7 +344,7 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     assert code == 0, out + err
     assert "id   3 thumb         XM430-W210" in out and "tag 0 (tag36h11) in 5 of 5 frames" in out
     assert "control 0 (fingers) +3: POM moved" in out and "torque released" in out
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
     hw.write_text(hw_yaml(emu.port, baud=1000000))
     code, out, _ = cli("hardware", "check", "--config", hw)
     assert code == 1 and "no servo answered at 1000000 baud" in out
@@ -353,7 +384,7 @@ def test_torque_is_released_even_after_an_interrupted_transaction(hwcfg, emu):
     plant = HardwarePlant(hwcfg, source=SyntheticCamera(emu))
     plant.bus.port.is_using = True  # as dynamixel-sdk leaves it when Ctrl-C lands mid-reply
     plant.close()
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 def test_start_present_keeps_every_motor_where_it_is(tmp_path, emu):
@@ -361,15 +392,14 @@ def test_start_present_keeps_every_motor_where_it_is(tmp_path, emu):
     f.write_text(hw_yaml(emu.port, start="present"))
     cfg = load_hardware_config(str(f))
     emu.servos[0].position = 1500.0  # abduction away from its 'hold'
-    time.sleep(0.05)
     before = {i: emu.servos[i].position for i in (0, 1, 2, 3)}
     with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
         plant.execute(np.zeros(2))
-        time.sleep(0.1)
+        _still(emu)
         after = {i: emu.servos[i].position for i in (0, 1, 2, 3)}
         assert all(abs(after[i] - before[i]) <= 1.0 for i in before), (before, after)
         plant.execute(np.array([2.0, 0.0]))  # both fingers move by the same 2 degrees
-        time.sleep(0.2)
+        _still(emu)
         moved = {i: emu.servos[i].position - after[i] for i in (1, 2)}
         ticks = 2.0 / 360 * 4096
         assert all(abs(m - ticks) <= 1.5 for m in moved.values()), moved
@@ -384,10 +414,9 @@ def test_goals_outside_the_travel_are_never_sent(hwcfg, emu):
 
 def test_a_latched_hardware_error_is_refused_at_connect(hwcfg, emu):
     emu.servos[2].hardware_error = 1 << 2
-    time.sleep(0.05)
     with pytest.raises(HardwareSetupError, match="servo id 2 reports overheating"):
         HardwarePlant(hwcfg, source=SyntheticCamera(emu))
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
 
 
 def test_frames_of_the_wrong_size_are_refused():
@@ -420,16 +449,13 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
                              "--initial", "150", "--config", str(run), "-q"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
     log = tmp_path / "s" / "runs" / "001-explore.mcap"
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        if log.exists() and len(read_log(log).get("control", [])) >= 5:
-            break
-        time.sleep(0.05)
+    emu.wait_until(lambda: log.exists() and len(read_log(log).get("control", [])) >= 5, timeout=60,
+                   what="5 controls in the run's log")
     assert any(emu.servos[i].torque for i in (1, 2, 3))
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM, out + err
     assert "Traceback" not in err
-    assert not any(emu.servos[i].torque for i in (0, 1, 2, 3))
+    assert _released(emu)
     data = read_log(log)
     assert data["summary"][0]["status"] == "interrupted"

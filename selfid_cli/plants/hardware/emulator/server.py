@@ -3,6 +3,7 @@ and the test's view of its servos through shared memory (``ServoView``)."""
 
 from __future__ import annotations
 
+import enum
 import os
 import select
 import struct
@@ -19,45 +20,75 @@ _BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)
 _TERMIOS_SPEED = {getattr(termios, f"B{b}"): b for b in _BAUD_RATES if hasattr(termios, f"B{b}")}
 
 
-_SLOTS = 6  # per servo in shared memory: position, torque, hardware error, model number, set-position value, flag
+class _Slot(enum.IntEnum):
+    """The doubles each servo has in shared memory; two counters follow the last servo's."""
+
+    POSITION = 0        # published by the emulator at each cycle: present position, ticks
+    TORQUE = 1          # published: 1.0 while torque is on
+    MOVING = 2          # published: 1.0 while it moves or its motion profile runs
+    HARDWARE_ERROR = 3  # set by the test: Hardware Error Status bits
+    MODEL_NUMBER = 4    # set by the test
+    SET_POSITION = 5    # set by the test: a position to jump to, ticks ...
+    SET_PENDING = 6     # ... 1.0 until the emulator has taken it
+
+
+_SLOTS = len(_Slot)
+# settings requested by the test / applied by the emulator, counted: the emulator copies the first
+# to the second in the same locked cycle that takes the settings, so applied >= n means the n-th is in effect
+_REQUESTED, _APPLIED = 0, 1
 
 
 class ServoView:
-    """The test's view of one emulated servo, across the process boundary (shared memory)."""
+    """One emulated servo seen from the test's process, through shared memory.
 
-    def __init__(self, shared, index: int):
-        self._a = shared
+    ``position`` (ticks), ``torque`` and ``moving`` are what the emulator published at its last
+    cycle (every 2 ms at most, and just before each status packet). Setting ``position`` (a jump,
+    as if the horn were turned by hand), ``hardware_error`` or ``model_number`` returns once the
+    emulator process has applied it, so whatever the test sends or reads next sees it (do not set
+    one while holding ``Protocol2Emulator.lock``: the emulator could not take it).
+    """
+
+    def __init__(self, emu: "Protocol2Emulator", index: int):
+        self._emu = emu
         self._i = index * _SLOTS
+
+    def _get(self, slot: _Slot) -> float:
+        return self._emu._shared[self._i + slot]
+
+    def _set(self, values: dict[_Slot, float]) -> None:
+        self._emu._apply(self._i, values)
 
     @property
     def position(self) -> float:
-        return self._a[self._i]
+        return self._get(_Slot.POSITION)
 
     @position.setter
     def position(self, value: float) -> None:
-        with self._a.get_lock():
-            self._a[self._i + 4] = value
-            self._a[self._i + 5] = 1.0
+        self._set({_Slot.SET_POSITION: value, _Slot.SET_PENDING: 1.0})
 
     @property
     def torque(self) -> bool:
-        return self._a[self._i + 1] == 1.0
+        return self._get(_Slot.TORQUE) == 1.0
+
+    @property
+    def moving(self) -> bool:
+        return self._get(_Slot.MOVING) == 1.0
 
     @property
     def hardware_error(self) -> int:
-        return int(self._a[self._i + 2])
+        return int(self._get(_Slot.HARDWARE_ERROR))
 
     @hardware_error.setter
     def hardware_error(self, value: int) -> None:
-        self._a[self._i + 2] = float(value)
+        self._set({_Slot.HARDWARE_ERROR: float(value)})
 
     @property
     def model_number(self) -> int:
-        return int(self._a[self._i + 3])
+        return int(self._get(_Slot.MODEL_NUMBER))
 
     @model_number.setter
     def model_number(self, value: int) -> None:
-        self._a[self._i + 3] = float(value)
+        self._set({_Slot.MODEL_NUMBER: float(value)})
 
 
 class Protocol2Emulator:
@@ -66,7 +97,9 @@ class Protocol2Emulator:
     The servos run in a child process, so that nothing the test process does (a garbage
     collection, heavy numpy work) can delay a status packet past dynamixel-sdk's timeout, as a
     real servo would never be delayed. ``servos[id]`` reads and sets their state through shared
-    memory; ``log`` holds the packets received ("rx") and sent ("tx").
+    memory (``ServoView``); ``wait_until`` waits for a state the emulator reaches in its own time
+    (a motion to end, a packet to be logged); ``log`` holds the packets received ("rx") and sent
+    ("tx") so far.
     """
 
     def __init__(self, servos: list[EmulatedServo], baud: int = 57600, check_baud: bool = True):
@@ -75,28 +108,55 @@ class Protocol2Emulator:
         self._initial = servos
         self.baud = baud
         self.check_baud = check_baud
-        self._shared = self._ctx.Array("d", _SLOTS * len(servos))
+        self._shared = self._ctx.Array("d", _SLOTS * len(servos) + 2)
+        self.lock = self._shared.get_lock()
+        self._counters = _SLOTS * len(servos)  # where _REQUESTED and _APPLIED are
         self._order = [s.id for s in servos]
-        self.servos = {s.id: ServoView(self._shared, k) for k, s in enumerate(servos)}
         for k, s in enumerate(servos):
-            self._shared[k * _SLOTS] = s.position
-            self._shared[k * _SLOTS + 3] = s.model_number
+            self._shared[k * _SLOTS + _Slot.POSITION] = s.position
+            self._shared[k * _SLOTS + _Slot.MODEL_NUMBER] = s.model_number
+        self.servos = {s.id: ServoView(self, k) for k, s in enumerate(servos)}
         self._log_q = self._ctx.Queue()
         self._log: list[tuple[str, bytes]] = []
         self._stop = self._ctx.Event()
         self._ready = self._ctx.Event()
         self._proc = None
-        self.lock = self._shared.get_lock()
         self.port = ""
 
     @property
     def log(self) -> list[tuple[str, bytes]]:
+        """The packets logged so far (the emulator's queue delivers them a little later than the
+        bytes on the line: wait for one with ``wait_until``)."""
         import queue
         while True:
             try:
-                self._log.append(self._log_q.get(timeout=0.05))
+                self._log.append(self._log_q.get_nowait())
             except queue.Empty:
                 return self._log
+
+    def wait_until(self, condition, timeout: float = 10.0, what: str = "the emulated servos") -> None:
+        """Block until ``condition()`` is true, polling every millisecond; TimeoutError after
+        ``timeout`` seconds. ``condition`` runs without ``lock`` (take it for a consistent view of
+        several servos, briefly: the emulator waits for it)."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if self._proc is not None and not self._proc.is_alive():
+                raise RuntimeError(f"the servo emulator process exited while waiting for {what}")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"waited {timeout:g} s for {what}")
+            time.sleep(0.001)
+
+    def _apply(self, offset: int, values: dict[_Slot, float]) -> None:
+        """Write settings of the servo at ``offset``; return once the emulator has applied them
+        (at once before start: the emulator takes them as it starts)."""
+        shared, counters = self._shared, self._counters
+        with self.lock:
+            for slot, value in values.items():
+                shared[offset + slot] = value
+            requested = shared[counters + _REQUESTED] + 1
+            shared[counters + _REQUESTED] = requested
+        if self._proc is not None:
+            self.wait_until(lambda: shared[counters + _APPLIED] >= requested, what="the emulator to apply a setting")
 
     def __enter__(self) -> "Protocol2Emulator":
         self.start()
@@ -144,6 +204,7 @@ def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q, 
     gc.disable()
     bus = _Bus({s.id: s for s in servos}, master, slave, baud, check_baud, log_q, shared, order)
     buf = bytearray()
+    bus.exchange(0.0)  # the settings made before start are in effect from the first packet on
     last = time.monotonic()
     ready.set()
     while not stop.is_set():
@@ -190,21 +251,25 @@ class _Bus:
         self.order = order
 
     def exchange(self, dt: float) -> None:
-        """Take the test's settings from shared memory, move the servos by dt, publish their state."""
+        """Take the test's settings from shared memory, move the servos by dt (s), publish their
+        state, and count the settings as applied -- all in one locked step."""
         shared = self.shared
         with shared.get_lock():
             for k, sid in enumerate(self.order):
                 s = self.servos[sid]
                 base = k * _SLOTS
-                if shared[base + 5] == 1.0:
-                    s.position = shared[base + 4]
-                    shared[base + 5] = 0.0
-                s.hardware_error = int(shared[base + 2])
-                s.model_number = int(shared[base + 3])
+                if shared[base + _Slot.SET_PENDING] == 1.0:
+                    s.position = shared[base + _Slot.SET_POSITION]
+                    shared[base + _Slot.SET_PENDING] = 0.0
+                s.hardware_error = int(shared[base + _Slot.HARDWARE_ERROR])
+                s.model_number = int(shared[base + _Slot.MODEL_NUMBER])
                 if dt > 0:
                     s.advance(dt)
-                shared[base] = s.position
-                shared[base + 1] = 1.0 if s.torque else 0.0
+                shared[base + _Slot.POSITION] = s.position
+                shared[base + _Slot.TORQUE] = 1.0 if s.torque else 0.0
+                shared[base + _Slot.MOVING] = 1.0 if s.moving else 0.0
+            counters = len(self.order) * _SLOTS
+            shared[counters + _APPLIED] = shared[counters + _REQUESTED]
 
     def baud_ok(self) -> bool:
         if not self.check_baud:

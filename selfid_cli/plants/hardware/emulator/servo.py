@@ -57,6 +57,11 @@ class EmulatedServo:
     def torque(self) -> bool:
         return self.table[XM430.reg("torque_enable")[0]] == Torque.ON
 
+    @property
+    def moving(self) -> bool:
+        """Moving (faster than the Moving Threshold) or its motion profile still running."""
+        return bool(self._r(XM430.reg("moving")) or self._r(XM430.reg("moving_status")) & 0x02)
+
     def read(self, addr: int, length: int) -> bytes:
         self.table[XM430.reg("hardware_error_status")[0]] = self.hardware_error
         self._w(XM430.reg("model_number"), self.model_number)
