@@ -445,12 +445,16 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
     hw.write_text(hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
     run = tmp_path / "run.yaml"
     run.write_text(f"backend: hardware\nhardware: {hw}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "selfid_cli", "explore", "--session", str(tmp_path / "s"),
+    # `selfid explore` with the SDK's reply timeout as long as in the emu fixture (a loaded machine)
+    selfid = ("import sys, dynamixel_sdk.port_handler as ph; ph.LATENCY_TIMER = 100; "
+              "from selfid_cli.cli import main; main(sys.argv[1:])")
+    proc = subprocess.Popen([sys.executable, "-c", selfid, "explore", "--session", str(tmp_path / "s"),
                              "--initial", "150", "--config", str(run), "-q"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
     log = tmp_path / "s" / "runs" / "001-explore.mcap"
-    emu.wait_until(lambda: log.exists() and len(read_log(log).get("control", [])) >= 5, timeout=60,
-                   what="5 controls in the run's log")
+    emu.wait_until(lambda: proc.poll() is not None or (log.exists() and len(read_log(log).get("control", [])) >= 5),
+                   timeout=60, what="5 controls in the run's log")
+    assert proc.poll() is None, proc.communicate()
     assert any(emu.servos[i].torque for i in (1, 2, 3))
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)

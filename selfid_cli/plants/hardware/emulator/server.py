@@ -42,10 +42,11 @@ class ServoView:
     """One emulated servo seen from the test's process, through shared memory.
 
     ``position`` (ticks), ``torque`` and ``moving`` are what the emulator published at its last
-    cycle (every 2 ms at most, and just before each status packet). Setting ``position`` (a jump,
-    as if the horn were turned by hand), ``hardware_error`` or ``model_number`` returns once the
-    emulator process has applied it, so whatever the test sends or reads next sees it (do not set
-    one while holding ``Protocol2Emulator.lock``: the emulator could not take it).
+    cycle (cycles are at most 2 ms apart while it gets the CPU, and one runs just before each
+    status packet). Setting ``position`` (a jump, as if the horn were turned by hand),
+    ``hardware_error`` or ``model_number`` returns once the emulator process has applied it, so
+    whatever the test sends or reads next sees it (do not set one while holding
+    ``Protocol2Emulator.lock``: the emulator could not take it).
     """
 
     def __init__(self, emu: "Protocol2Emulator", index: int):
