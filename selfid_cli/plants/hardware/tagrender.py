@@ -89,8 +89,7 @@ def rotation(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.ndar
     return Rz @ Ry @ Rx
 
 
-def write_frames(folder: str | Path, count: int, camera: CameraConfig, tag_id: int = 0,
-                 size_mm: float = 30.0) -> Path:
+def write_frames(folder: str | Path, count: int, camera: CameraConfig, tag_id: int, size_mm: float) -> Path:
     """Write ``count`` PNG frames of tag ``tag_id`` (black square ``size_mm``) at about 0.3 m,
     moving by a few mm and turning slightly from frame to frame, as seen by an undistorted
     pinhole camera with ``camera``'s size and intrinsics: a folder for ``camera.source``."""
