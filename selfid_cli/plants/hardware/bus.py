@@ -14,7 +14,7 @@ from selfid_cli.errors import UserError
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.config import ServoConfig
 from selfid_cli.plants.hardware.control_tables import (HARDWARE_ERROR_BITS, P1_ERROR_BITS, TABLES, ControlTable,
-                                                        decode_bits)
+                                                        Torque, decode_bits)
 
 
 class HardwareSetupError(UserError):
@@ -42,9 +42,7 @@ class DynamixelBus:
         self.ids = [m.id for m in cfg.motors]
         self.port = None
         self.ph = None
-        self.models: dict[int, int] = {}
-        self.last_errors: dict[int, int] = {}
-        self.retries = 0
+        self.last_errors: dict[int, int] = {}  # Protocol 1.0: error bits of the status packets since the last check
 
     # -- connection -------------------------------------------------------------------------
     def open(self) -> None:
@@ -111,7 +109,6 @@ class DynamixelBus:
                 raise HardwareSetupError(f"servo id {i} is model number {model}, not a {self.table.name} "
                                          f"({', '.join(f'{n}={m}' for n, m in self.table.model_numbers.items())}); "
                                          "check servos.model")
-        self.models = found
         if self.table.protocol == 2.0:
             for i in self.ids:
                 latched = decode_bits(self.read(i, "hardware_error_status"), HARDWARE_ERROR_BITS)
@@ -134,7 +131,6 @@ class DynamixelBus:
             value, comm, error = fn(self.port, dxl_id, addr)
             if comm == sdk.COMM_SUCCESS or attempt == self.READ_ATTEMPTS - 1:
                 break
-            self.retries += 1
         self._result(f"read {name}", dxl_id, comm, error)
         if signed and value >= 1 << (8 * size - 1):
             value -= 1 << (8 * size)
@@ -155,7 +151,7 @@ class DynamixelBus:
         """
         t = self.table
         for i in self.ids:
-            self.write(i, "torque_enable", 0)
+            self.write(i, "torque_enable", Torque.OFF)
         for i in self.ids:
             lo, hi = limits[i]
             if t.protocol == 2.0:
@@ -181,7 +177,7 @@ class DynamixelBus:
         """Set goals to where each servo is, then enable torque (no jump when torque comes on)."""
         for i in self.ids:
             self.write(i, "goal_position", goals[i])
-            self.write(i, "torque_enable", 1)
+            self.write(i, "torque_enable", Torque.ON)
 
     def torque_off(self) -> list[str]:
         """Release every servo, trying all of them (twice) even if some fail, then a broadcast
@@ -199,7 +195,7 @@ class DynamixelBus:
         for i in self.ids:
             for _ in range(2):
                 try:
-                    self.write(i, "torque_enable", 0)
+                    self.write(i, "torque_enable", Torque.OFF)
                     failures.pop(i, None)
                     break
                 except Exception as exc:  # keep going: every servo must be tried
@@ -207,7 +203,7 @@ class DynamixelBus:
                     self.port.is_using = False
         try:  # and once more to everyone at once (no status packets for a broadcast)
             addr, _size = self.table.reg("torque_enable")
-            self.ph.write1ByteTxOnly(self.port, 0xFE, addr, 0)
+            self.ph.write1ByteTxOnly(self.port, _sdk().BROADCAST_ID, addr, Torque.OFF)
         except Exception:
             pass
         return list(failures.values())
@@ -244,7 +240,6 @@ class DynamixelBus:
             except PlantFault:
                 if attempt == self.READ_ATTEMPTS - 1:
                     raise
-                self.retries += 1
         raise AssertionError("unreachable")
 
     def _read_state(self) -> dict[int, tuple[int, int, bool]]:
