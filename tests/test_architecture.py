@@ -48,3 +48,8 @@ def test_plants_do_not_reach_into_the_app():
                          "selfid_cli.lifecycle", "selfid_cli.sweep", "selfid_cli.report"):
                 assert not name.startswith(edge), f"{path.relative_to(PKG)} imports {name}"
 
+
+
+def test_no_module_over_400_lines():
+    long = {str(p.relative_to(PKG)): n for p in PKG.rglob("*.py") if (n := len(p.read_text().splitlines())) > 400}
+    assert not long, long
