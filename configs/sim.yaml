@@ -69,7 +69,7 @@ effects:
     deadband_units: 0.2
   friction:                   # 4. Coulomb friction along the tendons and in the joints
     enabled: true
-    tendon_N: 3.0
+    tendon_N: 1.0
     joint_Nm: 0.004
   regrasp:                    # 5. a new grasp each run
     enabled: true

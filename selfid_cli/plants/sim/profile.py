@@ -65,7 +65,7 @@ class FrictionEffect:
     finger's position depends on the direction it came from (hysteresis)."""
 
     enabled: bool = param(default=True, help="add tendon and joint friction")
-    tendon_N: float = param(default=3.0, help="friction along one finger's tendon, N (coupled fingers: times their number)", ge=0)
+    tendon_N: float = param(default=1.0, help="friction along one finger's tendon, N (coupled fingers: times their number)", ge=0)
     joint_Nm: float = param(default=0.004, help="friction in each joint, N m (coupled fingers: times their number)", ge=0)
 
 
