@@ -25,6 +25,7 @@ from selfid_cli.core.mpc import MPCParams
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import UserError
 from selfid_cli.plants import registry
+from selfid_cli.resources import resolve
 from selfid_cli.typedyaml import YamlDoc, build, load_yaml
 
 # The paper read literally (docs/variants.md lists each reading) and the default variant, whose
@@ -75,7 +76,7 @@ class RunConfig:
 def load_run_config(path: str | Path | None = None, variant: str | None = None,
                     backend: str | None = None) -> RunConfig:
     """The run configuration from the presets, the backend's settings, the user's file and options."""
-    doc = load_yaml(path) if path is not None else YamlDoc("(defaults)", {}, {})
+    doc = load_yaml(resolve("configs", str(path))) if path is not None else YamlDoc("(defaults)", {}, {})
     data = doc.data if doc.data is not None else {}
     if not isinstance(data, dict):
         raise doc.error((), f"expected a mapping with sections {', '.join(_SECTIONS)}, or a backend's name")

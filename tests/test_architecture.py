@@ -53,3 +53,13 @@ def test_plants_do_not_reach_into_the_app():
 def test_no_module_over_400_lines():
     long = {str(p.relative_to(PKG)): n for p in PKG.rglob("*.py") if (n := len(p.read_text().splitlines())) > 400}
     assert not long, long
+
+
+def test_every_package_is_packaged():
+    # pyproject.toml lists the packages (the shipped files are mapped into the package there):
+    # a package folder missing from the list would be missing from the wheel
+    import tomllib
+    listed = set(tomllib.loads((PKG.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(PKG.parent).parts) for p in PKG.rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
+    assert {"selfid_cli.configs", "selfid_cli.trajectories"} <= listed
