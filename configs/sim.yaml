@@ -28,6 +28,8 @@ grasp:
   close_step_units: 0.5
   preload_units: 30           # 5.2 mm of tendon squeeze after contact
   min_contact_force_N: 0.05
+  margin_floor_N: 0.5         # a finger pressing less than this: stop holding the object (2.5-7 N in a trace)
+  reach_fraction: 0.7         # trajectories must stay within 70 % of an object's measured reach_mm
 physics:
   timestep_s: 0.001
   settle_velocity: 1.0e-4

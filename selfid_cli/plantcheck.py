@@ -1,10 +1,12 @@
 """`selfid plant check`: what a user needs to know about a backend before trusting it.
 
 * random walk: n increments uniform in [-l, l]^C from the start grasp; is the grasp held?
-* workspace scan: from the start, rays in control space (out until the grasp is lost, a servo
-  hits its force limit or its range, or a maximum excursion); the ray ends outline the reachable
-  POM region, and the largest axis-aligned box around the start POM inside it is reported and then
-  checked by driving the POM to the box's corners and edge midpoints in closed loop;
+* workspace scan: from the start, rays in control space (out until the grasp weakens below the
+  plant's margin floor or is lost, a servo hits its force limit or its range, or a maximum
+  excursion); the ray ends outline the reachable POM region (an object file's ``reach_mm``, what
+  trace checks trajectories against), and the largest axis-aligned box around the start POM
+  inside it is reported and then checked by driving the POM to the box's corners and edge
+  midpoints in closed loop;
 * local sensitivity: the Jacobian d z / d u (mm per action unit) at the centre and at the box's
   edges, and how much it changes (the local model is not trivially linear);
 * step time: the median wall time of one quasi-static step.
@@ -22,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 from matplotlib.path import Path as MplPath
 
-from selfid_cli.core.plant import GraspLost, Plant, PlantFault, Restorable
+from selfid_cli.core.plant import GraspLost, GraspWeak, Plant, PlantFault, Restorable
 
 Progress = Callable[[str, int, int], None]
 
@@ -73,7 +75,7 @@ def _range(pts) -> tuple:
 class Ray:
     angle_deg: float
     end: np.ndarray      # last POM with the grasp held (mm, x y)
-    reason: str          # lost | force | range | max
+    reason: str          # weak (margin floor) | lost | force | range | max
     steps: int
 
 
@@ -101,6 +103,10 @@ def scan_rays(plant: Plant, n_rays: int = 24, step: float = 1.0, max_steps: int 
                 break
             try:
                 obs = plant.execute(direction)
+            except GraspWeak:  # the plant stopped there, holding the object
+                reason = "weak"
+                taken.append(direction)
+                break
             except GraspLost:
                 reason = "lost"
                 break

@@ -91,6 +91,15 @@ def _verify_box(plant, snap, start, w, h, J0, res, progress) -> list[dict]:
     return edges
 
 
+def reach_line(res: dict) -> str:
+    """The ray ends, mm from the start POM, counter-clockwise, as an object file's ``reach_mm``
+    (a YAML flow list)."""
+    start = np.asarray(res["start_pom"])
+    pts = sorted((np.round(np.asarray(r.end) - start, 1).tolist() for r in res["rays"]),
+                 key=lambda p: np.arctan2(p[1], p[0]))  # counter-clockwise around the start
+    return "[" + ", ".join(f"[{x:g}, {y:g}]" for x, y in pts) + "]"
+
+
 def print_report(res: dict, out: Console, name: str) -> bool:
     walk = res["walk"]
     need = res["need_box_mm"]
@@ -114,14 +123,17 @@ def print_report(res: dict, out: Console, name: str) -> bool:
                   f"{walk.pom_range_mm[0]:.1f} x {walk.pom_range_mm[1]:.1f} mm")
     else:
         ok = False
-        out.print(f"  random walk      [red]grasp lost at increment {walk.lost_at}[/red]: {walk.reason}")
+        out.print(f"  random walk      [red]stopped at increment {walk.lost_at}[/red]: {walk.reason}")
     times = np.array(walk.step_times_s) * 1e3
     if len(times):
         out.print(f"  step time        median {np.median(times):.2f} ms, p90 {np.percentile(times, 90):.2f} ms, "
                   f"max {times.max():.2f} ms")
     lo, hi = res["reach_lo"], res["reach_hi"]
     out.print(f"  reachable POM    x {lo[0]:+.1f} .. {hi[0]:+.1f} mm, y {lo[1]:+.1f} .. {hi[1]:+.1f} mm around the start "
-              f"(ray ends: {''.join(r.reason[0] for r in res['rays'])}; l=lost f=force limit r=range m=max)")
+              f"(ray ends: {''.join(r.reason[0] for r in res['rays'])}; w=grasp margin floor l=lost f=force limit "
+              "r=range m=max)")
+    out.print(f"  reach_mm         {reach_line(res)}", markup=False)
+    out.print("                   (the region for the object file's reach_mm, which trace checks trajectories against)")
     fits = w >= need[0] and h >= need[1]
     ok &= fits
     colour = "green" if fits else "red"

@@ -103,6 +103,8 @@ def test_targets_are_clipped_to_their_range(cfg):
 
 
 def test_grasp_lost_is_a_clear_error(cfg):
+    import dataclasses
+    cfg = dataclasses.replace(cfg, grasp=dataclasses.replace(cfg.grasp, margin_floor_N=0.0))  # no margin stop first
     with SimPlant(cfg, load_object("apple"), seed=0) as p:
         with pytest.raises(GraspLost, match="lost contact with 'apple'"):
             for _ in range(100):

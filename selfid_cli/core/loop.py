@@ -217,7 +217,7 @@ class Runner:
             self._fail(RunStatus.GRASP_LOST, str(exc))
             raise
         except PlantFault as exc:
-            self._fail(RunStatus.FAULT, str(exc))
+            self._fail(RunStatus(exc.status), str(exc))
             raise
         self.event(EventKind.EXPLORE_FINISHED, f"dataset has {len(self.dataset)} points", points=len(self.dataset))
         return model
@@ -269,7 +269,7 @@ class Runner:
             self._fail(RunStatus.GRASP_LOST, str(exc))
             return self.state
         except PlantFault as exc:
-            self._fail(RunStatus.FAULT, str(exc))
+            self._fail(RunStatus(exc.status), str(exc))
             return self.state
         self.state.status = RunStatus.FINISHED
         s = self.state.summary()

@@ -16,11 +16,23 @@ import numpy as np
 
 
 class PlantFault(Exception):
-    """The plant cannot go on (hardware fault, lost tracking, lost grasp). Not a user error."""
+    """The plant cannot go on (hardware fault, lost tracking, lost grasp). Not a user error.
+    ``status``: how a run it ends is recorded (a RunStatus value)."""
+
+    status = "fault"
 
 
 class GraspLost(PlantFault):
     """A finger lost contact with the object (or the object left the hand)."""
+
+    status = "grasp_lost"
+
+
+class GraspWeak(PlantFault):
+    """The grasp margin (a finger's contact force on the sim, servo load on the hand) fell below
+    its floor: the plant stopped there, the object still held, before the grasp could be lost."""
+
+    status = "grasp_weak"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,6 +68,8 @@ class PlantStatus:
     load_units: 'N' or 'fraction'. grasp_held: both fingers touch the object.
     force_limits: the load at which each actuator saturates, in load_units (C,), if known.
     settle_steps: physics steps the last step took to settle (simulation), if known.
+    grasp_margin: how firmly the object is held, in the plant's own units (the sim: the smaller
+        finger's contact force, N), if known; the plant stops (GraspWeak) below its floor.
     detail: anything else worth showing (not read by any algorithm).
     """
 
@@ -67,6 +81,7 @@ class PlantStatus:
     grasp_held: bool
     force_limits: np.ndarray | None = None
     settle_steps: int | None = None
+    grasp_margin: float | None = None
     detail: dict = dataclasses.field(default_factory=dict)
 
 

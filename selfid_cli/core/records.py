@@ -30,6 +30,7 @@ class RunStatus(enum.StrEnum):
     FINISHED = "finished"          # explored, or every keypoint reached
     STEP_BUDGET = "step_budget"    # a keypoint not reached within loop.max_steps_per_keypoint
     GRASP_LOST = "grasp_lost"
+    GRASP_WEAK = "grasp_weak"      # stopped with the object held: the grasp margin fell below its floor
     FAULT = "fault"                # the plant could not go on (hardware error, tag lost, ...)
     INTERRUPTED = "interrupted"    # Ctrl-C, SIGTERM, SIGHUP
     FAILED = "failed"              # an error before or outside the algorithm (setup, files)
@@ -38,7 +39,8 @@ class RunStatus(enum.StrEnum):
     @property
     def completed(self) -> bool:
         """Ran to an outcome of the algorithm (a sweep does not run such a cell again)."""
-        return self in (RunStatus.FINISHED, RunStatus.STEP_BUDGET, RunStatus.GRASP_LOST, RunStatus.FAULT)
+        return self in (RunStatus.FINISHED, RunStatus.STEP_BUDGET, RunStatus.GRASP_LOST, RunStatus.GRASP_WEAK,
+                        RunStatus.FAULT)
 
 
 class EventKind(enum.StrEnum):
@@ -51,6 +53,7 @@ class EventKind(enum.StrEnum):
     TRACE_FINISHED = "trace_finished"
     TRACE_FAILED = "trace_failed"
     INTERRUPTED = "interrupted"
+    DATASET_RECOVERED = "dataset_recovered"  # points of runs that never saved, back from the journal
 
 
 @dataclasses.dataclass(frozen=True)

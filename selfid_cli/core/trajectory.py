@@ -82,3 +82,32 @@ def manipulation_error(z: np.ndarray, waypoints: np.ndarray) -> float:
     """eps_t of Eq. 7: distance from z to its nearest waypoint, mm (same coordinates as W)."""
     d = waypoints.shape[1]
     return float(np.min(np.linalg.norm(waypoints - np.asarray(z, dtype=float)[:d], axis=1)))
+
+
+def inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Which of ``points`` (m, 2) lie inside the closed ``polygon`` (k, 2) (even-odd rule), (m,) bool."""
+    P = np.asarray(points, dtype=float).reshape(-1, 2)
+    V = np.asarray(polygon, dtype=float)
+    x, y = P[:, 0:1], P[:, 1:2]
+    x1, y1 = V[:, 0][None, :], V[:, 1][None, :]
+    x2, y2 = np.roll(V[:, 0], -1)[None, :], np.roll(V[:, 1], -1)[None, :]
+    crosses = (y1 > y) != (y2 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xint = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+    return np.sum(crosses & (x < xint), axis=1) % 2 == 1
+
+
+def first_outside(trajectory: Trajectory, region: np.ndarray, spacing: float = 0.25) -> tuple[int, np.ndarray] | None:
+    """The first place a relative trajectory leaves ``region`` (a polygon around its start, mm):
+    (1-based keypoint index of the segment it happens on, the point, mm from the start); None if
+    the whole path -- start, keypoints and the segments between them, every ``spacing`` mm --
+    stays inside. Absolute trajectories cannot be checked before the start is known: None."""
+    if not trajectory.relative:
+        return None
+    corners = np.vstack([np.zeros((1, 2)), trajectory.keypoints])
+    for i in range(1, len(corners)):
+        pts = segment_waypoints(corners[i - 1], corners[i], spacing)
+        ok = inside_polygon(pts, region)
+        if not ok.all():
+            return i, pts[int(np.argmin(ok))]
+    return None

@@ -28,10 +28,15 @@ from selfid_cli.errors import UserError
 @dataclasses.dataclass(frozen=True)
 class ObjectRef:
     """An object as the user named it: ``spec`` is what to load (a shipped name or a path),
-    ``name`` the object's own name, for sessions, summaries and logs."""
+    ``name`` the object's own name, for sessions, summaries and logs; ``params`` what the
+    backend knows of it (JSON-ready, logged with each run; None: nothing but its name);
+    ``reach`` the POM region around the start grasp a trajectory may use, mm (None: not known)."""
 
     spec: str
     name: str
+    params: dict | None = dataclasses.field(default=None, compare=False)
+    reach: tuple[tuple[float, float], ...] | None = dataclasses.field(default=None, compare=False)
+    reach_source: str = ""   # where ``reach`` comes from, for the message that refuses a trajectory
 
 
 def _object_is_a_label(config: Any, spec: str) -> ObjectRef:

@@ -3,7 +3,8 @@ when a plant is built."""
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+import json
 
 import numpy as np
 
@@ -18,9 +19,16 @@ def _build(config: SimConfig, object_spec: str, seed: np.random.SeedSequence, se
     return SimPlant(config, load_object(object_spec), seed=seed, session_seed=session_seed)
 
 
-def _check_object(config: Any, spec: str) -> ObjectRef:
+def _check_object(config: SimConfig, spec: str) -> ObjectRef:
     from selfid_cli.plants.sim.objects import load_object
-    return ObjectRef(spec, load_object(spec).name)
+    obj = load_object(spec)
+    reach = None
+    if obj.reach_mm is not None:  # the measured region, shrunk toward the start: what a trace may use
+        f = config.grasp.reach_fraction
+        reach = tuple((f * x, f * y) for x, y in obj.reach_mm)
+    return ObjectRef(spec, obj.name, params=json.loads(json.dumps(dataclasses.asdict(obj))), reach=reach,
+                     reach_source=f"{config.grasp.reach_fraction:.0%} of the reach_mm `selfid plant check` measured "
+                                  f"for {obj.name!r}")
 
 
 SIM = register(Backend(name="sim", summary="the simulated Model O (MuJoCo), the default", config_type=SimConfig,

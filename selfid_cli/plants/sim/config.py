@@ -68,6 +68,12 @@ class GraspConfig:
     close_step_units: float = param(default=0.5, help="target increment per closing step, action units", gt=0)
     preload_units: float = param(default=30.0, help="squeeze added to both fingers after contact, action units", ge=0)
     min_contact_force_N: float = param(default=0.05, help="a finger holds the object if its contact normal force exceeds this, N", ge=0)
+    margin_floor_N: float = param(
+        default=0.5, help="stop the run (status grasp_weak), the object still held, when a finger's contact force on "
+        "it falls below this (it falls smoothly to 0 as the grasp opens; 0: never stop), N", ge=0)
+    reach_fraction: float = param(
+        default=0.7, help="share of an object's measured reach (its file's reach_mm) a trajectory may use in each "
+        "direction before trace refuses it (--force: trace anyway)", gt=0, le=1)
 
 
 @params

@@ -15,6 +15,7 @@ point (object frame) at ``tag.height_mm`` above the fingers' plane.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Literal
@@ -22,10 +23,11 @@ from typing import Literal
 import numpy as np
 
 from selfid_cli.core.params import ParamError, param, params
-from selfid_cli.resources import resolve
+from selfid_cli.resources import resolve, shipped_dir
 from selfid_cli.typedyaml import build, load_yaml
 
 ShapeType = Literal["circle", "ellipse", "rounded_rectangle", "polygon"]
+MAX_SIZE_MM = 150.0  # the Model O's fingers close around objects of a few cm to ~10 cm
 
 
 @params
@@ -102,10 +104,19 @@ class ObjectConfig:
     friction: float = param(default=1.0, help="sliding friction coefficient against the finger pads", gt=0)
     tag: TagConfig = param(default_factory=TagConfig, help="the AprilTag whose centre is the POM")
     place_y_mm: float | None = param(default=None, help="where the object's reference point is held, mm from the palm (default: hand.grasp_y_mm)", gt=0)
+    reach_mm: tuple[tuple[float, float], ...] | None = param(
+        default=None, help="the reachable POM region around the start grasp, as `selfid plant check` measures it "
+        "(ray ends, mm from the start, counter-clockwise); trace refuses trajectories outside (sim.grasp.reach_fraction of) it")
 
     def __post_init__(self) -> None:
         if (self.shape is None) == (len(self.parts) == 0):
             raise ParamError("shape", "give exactly one of 'shape' or 'parts'")
+        size = max(self.width_mm(), self.depth_mm())
+        if size > MAX_SIZE_MM:
+            raise ParamError("shape" if self.shape is not None else "parts",
+                             f"the object is {size:.0f} mm across; the hand holds objects up to {MAX_SIZE_MM:.0f} mm")
+        if self.reach_mm is not None and len(self.reach_mm) < 3:
+            raise ParamError("reach_mm", "a region needs at least 3 points")
 
     @property
     def shapes(self) -> tuple[ShapeConfig, ...]:
@@ -125,10 +136,32 @@ class ObjectConfig:
 
 
 def load_object(name_or_path: str | Path) -> ObjectConfig:
-    """A shipped object by name ('pill_bottle') or a user's object file by path."""
+    """A shipped object by name ('pill_bottle') or a user's object file by path.
+
+    A user's file may not take a shipped object's name for another object: sessions, logs and
+    reports know objects by name, and would mix the two."""
     path = resolve("objects", str(name_or_path))
     doc = load_yaml(path)
     data = doc.data if isinstance(doc.data, dict) else doc.data
     if isinstance(data, dict) and "name" not in data:
         data = {**data, "name": Path(path).stem}
-    return build(ObjectConfig, doc, data)
+    obj = build(ObjectConfig, doc, data)
+    shipped = shipped_dir("objects") / f"{obj.name}.yaml"
+    if shipped.is_file() and not _same_file(shipped, Path(path)):
+        own = load_object(obj.name)
+        if _shape_of(own) != _shape_of(obj):
+            raise doc.error(("name",), f"{obj.name!r} is the name of a shipped object, and this file describes "
+                                       "another one; give it a name of its own")
+    return obj
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def _shape_of(obj: ObjectConfig) -> ObjectConfig:
+    """An object without what does not change it (its description, its measured reach)."""
+    return dataclasses.replace(obj, description="", reach_mm=None)

@@ -21,7 +21,7 @@ import math
 import mujoco
 import numpy as np
 
-from selfid_cli.core.plant import GraspLost, Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.core.plant import GraspLost, GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.sim.camera import Rig, SimCamera
 from selfid_cli.plants.sim.config import SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
@@ -178,6 +178,32 @@ class SimPlant(PlantBase):
                 raise GraspLost(f"{FINGER_NAMES[k]} lost contact with {self.obj.name!r} "
                                 f"(targets {self._targets.round(2).tolist()} units)")
 
+    def contact_forces(self) -> np.ndarray:
+        """The normal force each finger (A, the thumb) presses on the object with, N (2,)."""
+        m, d = self.model, self.data
+        out = np.zeros(2)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            other = b2 if b1 == self._obj_body else b1 if b2 == self._obj_body else None
+            for k in (0, 1):
+                if other is not None and other in self._finger_bodies[k]:
+                    mujoco.mj_contactForce(m, d, i, self._force6)
+                    out[k] += self._force6[0]
+        return out
+
+    def grasp_margin(self) -> float:
+        """The grasp margin: the smaller finger's contact force on the object, N. It falls
+        smoothly to 0 as the fingers open, before the grasp is lost."""
+        return float(self.contact_forces().min())
+
+    def _check_margin(self) -> None:
+        floor = self.cfg.grasp.margin_floor_N
+        margin = self.grasp_margin()
+        if floor > 0 and margin < floor:
+            raise GraspWeak(f"the grasp margin fell to {margin:.2f} N, below its floor of {floor:g} N "
+                            f"(sim.grasp.margin_floor_N): stopped with {self.obj.name!r} still held")
+
     # -- Plant interface ----------------------------------------------------------------------
     def pom_world(self) -> np.ndarray:
         """The POM (3,) in the world (hand) frame, mm."""
@@ -214,6 +240,7 @@ class SimPlant(PlantBase):
         for ev in self._events.get(self._steps, ()):
             self._apply_event(ev)
         self._check_grasp()
+        self._check_margin()
         obs = self.observe()
         return dataclasses.replace(obs, requested=u, applied=applied)
 
@@ -252,6 +279,7 @@ class SimPlant(PlantBase):
         return PlantStatus(targets=self._targets.copy(), lower=self._lower.copy(), upper=self._upper.copy(),
                            loads=self.tendon_forces(), load_units="N", grasp_held=all(touch),
                            force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
+                           grasp_margin=self.grasp_margin(),
                            detail={"touching": list(touch), "profile": self.cfg.profile, "steps": self._steps,
                                    "effects": [e for e in ("camera", "calibration", "servo", "friction", "regrasp")
                                                if self.cfg.on(e)],
