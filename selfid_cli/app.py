@@ -10,13 +10,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from selfid_cli import config as configmod
 from selfid_cli.core.loop import split_initial
+from selfid_cli.core.trajectory import Trajectory, first_outside
 from selfid_cli.errors import UserError
 from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
+from selfid_cli.storage import versions
 from selfid_cli.trajectory_file import load_trajectory
 
 ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
@@ -52,6 +56,29 @@ def _session_object(session: Session, cfg: configmod.RunConfig, given: str | Non
     return ref
 
 
+MAX_WAYPOINTS = 100_000  # per segment: more is a mistake in waypoint_spacing, not a finer reference
+
+
+def check_trajectory(traj: Trajectory, cfg: configmod.RunConfig, ref: registry.ObjectRef, force: bool) -> None:
+    """Before anything moves: the waypoints fit in memory, and the path stays in the object's
+    known reachable region (unless ``force``: the grasp-margin stop is then what guards it)."""
+    spacing = cfg.algorithm.loop.waypoint_spacing
+    longest = traj.max_segment()
+    if longest / spacing > MAX_WAYPOINTS:
+        raise UserError(f"algorithm.loop.waypoint_spacing: {spacing:g} mm would cut the {longest:.1f} mm segment of "
+                        f"{traj.name!r} into {longest / spacing:.3g} waypoints (at most {MAX_WAYPOINTS}); choose a "
+                        f"spacing of at least {longest / MAX_WAYPOINTS:.2g} mm")
+    if ref.reach is None or force:
+        return
+    out = first_outside(traj, np.asarray(ref.reach))
+    if out is not None:
+        i, p = out
+        raise UserError(f"trajectory {traj.name!r} leaves the reachable region of {ref.name!r} on its way to keypoint "
+                        f"{i}, at [{p[0]:.1f}, {p[1]:.1f}] mm from the start ({ref.reach_source}); the grasp would "
+                        "likely be lost there. Pass --force to trace it anyway (the run then stops, holding the "
+                        "object, if the grasp weakens)")
+
+
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise UserError(f"--seed must be >= 0, got {seed}")
@@ -66,8 +93,10 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
 
 
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: object) -> RunInfo:
+    lp = cfg.algorithm.loop
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
-                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
+                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, alpha=lp.alpha, gamma=lp.gamma,
+                   waypoint_spacing=lp.waypoint_spacing, object_params=obj.params, versions=versions(), **kw)
 
 
 def _new_folder(session_dir: str, what: str) -> None:
@@ -100,7 +129,8 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
 
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
-               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "") -> RunPlan:
+               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
+               force: bool = False) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
@@ -129,6 +159,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
             raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
         setup = _setup(cfg, ref, seed)
         model_from = None
+    check_trajectory(traj, cfg, ref, force)
     info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
                  model_from=model_from, condition=condition)
     return RunPlan("trace", Path(session_dir), cfg, ref, seed, info, explore=initial, trajectory=traj,
@@ -137,7 +168,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "") -> RunPlan:
+                  any_backend: bool = False, condition: str = "", force: bool = False) -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
     traj = load_trajectory(trajectory)
@@ -152,6 +183,7 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
     if Session.exists(session_dir):
         raise UserError(f"{session_dir}: --session must be a new (or empty) folder for the new object")
     _new_folder(session_dir, "--session (the new object's)")
+    check_trajectory(traj, cfg, ref, force)
     dataset, model = source.load_dataset(), source.load_model()
     if model is None:
         raise UserError(f"{source_dir}: the source session has no model to transfer (explore there first)")
@@ -173,16 +205,16 @@ def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg =
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "") -> Outcome:
+          progress: Progress = no_progress, create: bool = False, condition: str = "", force: bool = False) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition), progress)
+                              create, condition, force), progress)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "") -> Outcome:
+             progress: Progress = no_progress, condition: str = "", force: bool = False) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition), progress)
+                                 any_backend, condition, force), progress)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

@@ -1,6 +1,8 @@
 """The `selfid` command line: parse, build from config, call selfid_cli.app, print.
 
-User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and exit 2.
+User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and exit 2; a
+session file that cannot be written (StorageError) one line and exit 1. SIGINT, SIGTERM and SIGHUP
+stop a run cleanly (selfid_cli.signals) and exit 130, 143 and 129.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ import sys
 import typer
 from rich.console import Console
 
-from selfid_cli import __version__
+from selfid_cli import __version__, signals
 from selfid_cli.errors import UserError
 
 try:  # typer >= 0.17 vendors click
@@ -18,28 +20,33 @@ try:  # typer >= 0.17 vendors click
 except ImportError:  # pragma: no cover - older typer with click installed
     import click.exceptions as _click_exc  # type: ignore[no-redef]
 
+# plain (click) help: flags are shown as flags, without a value
 app = typer.Typer(
-    name="selfid", add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    name="selfid", add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
     help="Self-identification and MPC of in-hand manipulation on a Yale OpenHand Model O: explore a "
          "new grasp with a few actions, learn GP models of how the controls move the object, trace "
          "paths with MPC. Runs on a simulated hand (MuJoCo, the default) or the real one.")
-plant_app = typer.Typer(no_args_is_help=True, help="Check a plant backend before trusting it.")
-hardware_app = typer.Typer(no_args_is_help=True, help="The real Model O: servos and camera.")
+plant_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Check a plant backend before trusting it.")
+hardware_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="The real Model O: servos and camera.")
 app.add_typer(plant_app, name="plant")
 app.add_typer(hardware_app, name="hardware")
 
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
-SessionOpt = typer.Option(..., "--session", "-s", help="Session folder (created if new).")
-ObjectOpt = typer.Option(None, "--object", "-o", help="Object: a shipped name (pill_bottle, mustard_bottle, apple, "
-                         "orange_cube, toy_airplane) or a path to an object YAML file. Default: the session's, "
-                         "else orange_cube.")
+OBJECTS = ("a shipped name (pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane) or a path to an "
+           "object YAML file")
+ExploreSessionOpt = typer.Option(..., "--session", "-s", help="Session folder: created if new, else extended.")
+TraceSessionOpt = typer.Option(..., "--session", "-s", help="Session folder (an existing session; with --create, "
+                               "a new folder).")
+ObjectOpt = typer.Option(None, "--object", "-o", help=f"Object: {OBJECTS}. Default: the session's, else orange_cube.")
 ConfigOpt = typer.Option(None, "--config", "-c", help="A YAML file overriding the configuration (see docs/configuration.md).")
 VariantOpt = typer.Option(None, "--variant", help="Algorithm preset: 'default' or 'paper' (the paper as written).")
 BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default), 'hardware', or any registered backend.")
 SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (plant noise, exploration, MPC).")
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+ForceOpt = typer.Option(False, "--force", help="Trace a trajectory that leaves the object's known reachable region "
+                        "anyway (the grasp-margin stop still applies).")
 
 
 def _version(value: bool) -> None:
@@ -63,13 +70,27 @@ def _backend(value: str | None) -> str | None:
 
 
 def _finish(outcome) -> None:
+    """Print the run's summary; exit 0 (finished), 1 (not finished), 128 + n (stopped by signal n)."""
     from selfid_cli.progress import summary_lines
-    for line in summary_lines(outcome):
-        out.print(line)
+    with signals.deferred():  # a signal now would cut the summary of a run that is saved already
+        for line in summary_lines(outcome):
+            out.print(line)
+    late = outcome.late_signal or signals.take()
+    if outcome.signal is not None:
+        raise typer.Exit(signals.exit_code(outcome.signal))
+    if late is not None:
+        err.print(f"selfid: {signals.name(late)} after the run was saved (as {outcome.status}); stopping",
+                  markup=False)
+        raise typer.Exit(signals.exit_code(late))
     if outcome.status == "interrupted":
         raise typer.Exit(130)
     if outcome.status not in ("finished",):
         raise typer.Exit(1)
+
+
+def _at_least(name: str, value: int | None, low: int) -> None:
+    if value is not None and value < low:
+        raise UserError(f"{name} must be at least {low}, got {value}")
 
 
 def _with_progress(quiet: bool, fn):
@@ -79,7 +100,7 @@ def _with_progress(quiet: bool, fn):
 
 
 @app.command()
-def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
+def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
             variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
@@ -95,14 +116,14 @@ def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
 
 @app.command()
 def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, square, pi, spiral or a path to a YAML file."),
-          session: str = SessionOpt, obj: str | None = ObjectOpt,
+          session: str = TraceSessionOpt, obj: str | None = ObjectOpt,
           initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions if the session has no model yet."),
           backend: str | None = BackendOpt, config: str | None = ConfigOpt,
           variant: str | None = VariantOpt, seed: int = SeedOpt,
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          quiet: bool = QuietOpt) -> None:
+          force: bool = ForceOpt, quiet: bool = QuietOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions).
@@ -110,7 +131,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
                                                               _backend(backend), seed, any_backend, progress=p,
-                                                              create=create))
+                                                              create=create, force=force))
     _finish(outcome)
 
 
@@ -122,43 +143,67 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             quiet: bool = QuietOpt) -> None:
+             force: bool = ForceOpt, quiet: bool = QuietOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 _backend(backend), seed, any_backend, progress=p))
+                                                                 _backend(backend), seed, any_backend, progress=p,
+                                                                 force=force))
     _finish(outcome)
 
 
 @app.command()
 def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
-           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown).")) -> None:
-    """Regenerate the paper's figures and a summary table from MCAP logs alone."""
+           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown)."),
+           skip_bad: bool = typer.Option(False, "--skip-bad", help="Report without the logs that cannot be read "
+                                         "(each is named) instead of refusing."),
+           pool: bool = typer.Option(False, "--pool", help="Pool runs of different experiments (sweeps) in one "
+                                     "report.")) -> None:
+    """Regenerate the paper's figures and a summary table from MCAP logs alone.
+
+    Every log is read whole: a file that is not a selfid log, or one corrupt before its end, is
+    named and refused (exit 2) unless --skip-bad; a log cut short by a killed run is reported,
+    marked incomplete. A run found twice (the same file through two paths, or a copy) counts once.
+    """
     from selfid_cli import report as report_mod
-    written = report_mod.report(runs, out_dir)
-    for path in written:
+    result = report_mod.report(runs, out_dir, skip_bad=skip_bad, pool=pool)
+    for note in result.notes:
+        err.print(f"selfid: {note}", markup=False)
+    for path in result.written:
         out.print(str(path))
 
 
 @app.command()
 def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped name in configs/experiments or a path)."),
-          jobs: int | None = typer.Option(None, "--jobs", "-j", help="Parallel jobs (default: the file's n_jobs)."),
+          jobs: int | None = typer.Option(None, "--jobs", "-j", help="Parallel jobs, >= 1 or -1 for all cores "
+                                          "(default: the file's n_jobs)."),
           quiet: bool = QuietOpt) -> None:
-    """Run an experiment grid, each cell an ordinary session; resumable."""
+    """Run an experiment grid, each cell an ordinary session; resumable.
+
+    Ctrl-C, SIGTERM or SIGHUP stop every cell in flight cleanly (recorded 'interrupted', run
+    again on the next sweep); the workers end with the sweep, even one killed outright.
+    """
     from selfid_cli import sweep as sweep_mod
+    if jobs != -1:
+        _at_least("--jobs", jobs, 1)
     result = sweep_mod.run_sweep(experiment, jobs=jobs, console=err, progress=not quiet)
     for line in sweep_mod.summary_lines(result):
         out.print(line)
+    if result.stopped_by is not None:
+        raise typer.Exit(signals.exit_code(result.stopped_by))
 
 
 @plant_app.command("check")
-def plant_check(obj: str | None = ObjectOpt, backend: str | None = BackendOpt, config: str | None = ConfigOpt,
+def plant_check(obj: str | None = typer.Option(None, "--object", "-o", help=f"Object: {OBJECTS}. Default: orange_cube."),
+                backend: str | None = BackendOpt, config: str | None = ConfigOpt,
                 steps: int = typer.Option(300, "--steps", help="Random-walk increments."),
                 rays: int = typer.Option(24, "--rays", help="Rays of the workspace scan."),
                 verify: bool = typer.Option(True, "--verify/--no-verify", help="Drive to the box corners to confirm it."),
                 seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
     """Random walk and workspace scan: grasp held?, reachable box, sensitivity, step time."""
     from selfid_cli import plantcheck_cli
+    _at_least("--steps", steps, 1)
+    _at_least("--rays", rays, 3)
     ok = plantcheck_cli.run(obj or "orange_cube", _backend(backend), config, steps, rays, verify, seed, out,
                             progress=not quiet and err.is_terminal)
     if not ok:
@@ -171,6 +216,7 @@ def hardware_check(config: str = typer.Option("model_o", "--config", "-c", help=
                    frames: int = typer.Option(30, "--frames", help="Frames to grab for the tracker check.")) -> None:
     """Ping the servos, grab frames, find the tag, print the POM and the frame rate."""
     from selfid_cli.plants.hardware import check
+    _at_least("--frames", frames, 1)
     ok = check.run(config, jog=jog, frames=frames, console=out)
     if not ok:
         raise typer.Exit(1)
@@ -195,6 +241,15 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     command = typer.main.get_command(app)
+    signals.reset()
+    previous = signals.install()
+    try:
+        _main(command, args)
+    finally:
+        signals.uninstall(previous)
+
+
+def _main(command, args: list[str]) -> None:
     try:
         # the matrices here are small (tens of points): BLAS threads cost far more than they save
         # (a GP fit on 20 points: 1.1 s with two OpenBLAS threads, 0.18 s with one); sweep
@@ -203,8 +258,13 @@ def main(argv: list[str] | None = None) -> None:
         with threadpool_limits(limits=1):
             code = command.main(args=args, prog_name="selfid", standalone_mode=False)
     except UserError as exc:
+        for line in getattr(exc, "problems", ()):  # several bad files (a report): one line each
+            err.print(f"selfid: error: {line}", markup=False, soft_wrap=True)
         err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
         sys.exit(exc.exit_code)
+    except _click_exc.NoArgsIsHelpError as exc:  # bare `selfid` (or `selfid plant`): the help
+        out.print(exc.ctx.get_help(), markup=False)
+        sys.exit(0)
     except _click_exc.UsageError as exc:
         hint = f" (try 'selfid {exc.ctx.info_name if exc.ctx and exc.ctx.parent else ''} --help')".replace("  ", " ")
         err.print(f"selfid: error: {exc.format_message()}{hint}", markup=False, soft_wrap=True)
@@ -215,6 +275,12 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         err.print("selfid: interrupted", markup=False)
         sys.exit(130)
+    except signals.Terminated as exc:
+        err.print(f"selfid: {exc}", markup=False)
+        sys.exit(signals.exit_code(exc.signum))
+    except OSError as exc:  # a file the run needed: one line, never a traceback
+        err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
+        sys.exit(1)
     sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -1,8 +1,8 @@
 """Error types shared by the edge layers.
 
 ``UserError`` is the one error type for mistakes a user can fix (a bad file, a missing session,
-an unknown object). The CLI prints it as one line and exits with code 2; nothing else is
-printed, no traceback.
+an unknown object). The CLI prints it as one line and exits with its ``exit_code`` (2; 1 for a
+session file that cannot be written); nothing else is printed, no traceback.
 """
 
 from __future__ import annotations
@@ -28,3 +28,10 @@ class ConfigError(UserError):
         where = source if line is None else f"{source}:{line}"
         what = problem if not field else f"{field}: {problem}"
         super().__init__(f"{where}: {what}")
+
+
+class StorageError(UserError):
+    """A session file could not be read or written (disk full, permissions, a damaged file): one
+    line, exit code 1. The run it happened in is never recorded as finished."""
+
+    exit_code = 1

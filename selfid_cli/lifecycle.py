@@ -1,16 +1,22 @@
 """One owner of a command run's lifecycle, from a validated plan to a saved session.
 
-``execute(plan)`` opens (or creates) the session, takes its lock, loads what the run starts from,
-and runs the plan inside a ``CommandRun``: a context manager that registers the run, opens its
-MCAP log and the plant on entry, and on exit -- whatever happened: finished, failed, Ctrl-C,
-a signal -- closes the plant (torque off on the real hand), saves the dataset and the models,
-writes the summary, finishes the log and records the run's status. The status is decided in one
-place, ``settle_status``.
+``execute(plan)`` opens (or creates) the session, takes its lock, and only then reads what the
+run starts from (dataset, model, the journal's points of runs that never saved); it runs the plan
+inside a ``CommandRun``: a context manager that registers the run, opens its MCAP log, its
+journal and the plant on entry, and on exit -- whatever happened: finished, failed, Ctrl-C,
+SIGTERM or SIGHUP -- closes the plant (torque off on the real hand), saves the dataset and the
+models, writes the summary, finishes the log and records the run's status. The status is
+decided in ``settle_status``; a save that fails makes the run 'failed', never 'finished', and
+is raised afterwards as one ``StorageError``.
+
+Every dataset point is in the journal before the log's record of the action that made it is
+flushed, so whatever a killed run's log shows it did is in the session (journal.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -19,16 +25,19 @@ from typing import Any
 import numpy as np
 
 from selfid_cli import config as configmod
+from selfid_cli import signals
 from selfid_cli.core.loop import Runner
 from selfid_cli.core.model import Dataset, ManipulationModel
-from selfid_cli.core.plant import GraspLost, Plant, PlantFault
-from selfid_cli.core.records import EventKind, EventRecord, Record, RunStatus
+from selfid_cli.core.plant import Plant, PlantFault
+from selfid_cli.core.records import ControlRecord, EventKind, EventRecord, ObservationRecord, Phase, Record, RunStatus
 from selfid_cli.core.trajectory import Trajectory
-from selfid_cli.errors import UserError
+from selfid_cli.errors import StorageError, UserError
+from selfid_cli.journal import JournalWriter, Point
 from selfid_cli.mcaplog import McapLog
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
+from selfid_cli.storage import writing
 
 Progress = Callable[[Record], None]
 
@@ -43,8 +52,8 @@ class RunPlan:
 
     create: the session's setup if the run creates the session (else it opens an existing one).
     start_from: (dataset, model) to start from instead of the session's own (a transfer).
-    explore: initial exploratory actions to make before tracing when there is no model
-        (0: fit the dataset as it is).
+    explore: initial exploratory actions to make (explore; trace when there is no model; 0:
+        fit the dataset as it is).
     trajectory: what to trace afterwards (None: explore only).
     """
 
@@ -64,13 +73,16 @@ class RunPlan:
 
 @dataclasses.dataclass
 class Outcome:
-    """The result of one command run."""
+    """The result of one command run. signal: the signal that stopped it; late_signal: one that
+    arrived while it was being saved (held until the save was done)."""
 
     session: Path
     run: dict
     status: RunStatus
     metrics: dict
     log: Path
+    signal: int | None = None
+    late_signal: int | None = None
 
 
 def settle_status(state_status: RunStatus | None, exc: BaseException | None) -> tuple[RunStatus, str]:
@@ -78,27 +90,35 @@ def settle_status(state_status: RunStatus | None, exc: BaseException | None) -> 
     running = state_status in (None, RunStatus.RUNNING)
     if exc is None:
         return (RunStatus.FINISHED if running else state_status), ""  # type: ignore[return-value]
-    if isinstance(exc, KeyboardInterrupt):
-        return RunStatus.INTERRUPTED, "interrupted by the user (Ctrl-C)"
+    signum = signals.signum_of(exc)
+    if signum is not None:
+        return RunStatus.INTERRUPTED, ("interrupted by the user (Ctrl-C)" if isinstance(exc, KeyboardInterrupt)
+                                       else f"terminated by {signals.name(signum)}")
     if isinstance(exc, SystemExit):
-        return RunStatus.INTERRUPTED, f"terminated by a signal (exit {exc.code})"
+        return RunStatus.INTERRUPTED, f"stopped (exit {exc.code})"
     if isinstance(exc, PlantFault):
         if not running:
             return state_status, str(exc)  # type: ignore[return-value]
-        return (RunStatus.GRASP_LOST if isinstance(exc, GraspLost) else RunStatus.FAULT), str(exc)
+        return RunStatus(exc.status), str(exc)
     if isinstance(exc, UserError):
         return RunStatus.FAILED, str(exc)
     return RunStatus.FAILED, f"{type(exc).__name__}: {exc}"
 
 
 class _Tee:
-    """Records to the log and to the progress display."""
+    """Records to the log and to the progress display. The observation after an exploratory or
+    adapting action is flushed only once its dataset point is in the journal."""
 
     def __init__(self, log: McapLog, progress: Progress):
         self.log, self.progress = log, progress
+        self._point_follows = False
 
     def __call__(self, rec: Record) -> None:
-        self.log(rec)
+        if isinstance(rec, ControlRecord):
+            self._point_follows = rec.phase in (Phase.EXPLORE, Phase.ADAPT)
+        hold = isinstance(rec, ObservationRecord) and self._point_follows
+        with writing(self.log.path):
+            self.log(rec, flush=not hold)
         self.progress(rec)
 
 
@@ -106,14 +126,18 @@ class CommandRun:
     """The run of one plan on an open, locked session (see the module docstring)."""
 
     def __init__(self, session: Session, plan: RunPlan, progress: Progress,
-                 dataset: Dataset | None, model: ManipulationModel | None):
+                 dataset: Dataset | None, model: ManipulationModel | None, recovered: list[Point] | None = None):
         self.session, self.plan, self.progress = session, plan, progress
         self.dataset, self.model = dataset, model
+        self.recovered = recovered or []
         self.runner: Runner | None = None
         self.plant: Plant | None = None
+        self.journal: JournalWriter | None = None
         self.setup_failure: PlantFault | None = None
         self.outcome: Outcome | None = None
         self.log: McapLog | None = None
+        self.signal: int | None = None
+        self.grasp_held: bool | None = None
         self.t_start = time.perf_counter()
 
     def __enter__(self) -> CommandRun:
@@ -123,81 +147,144 @@ class CommandRun:
         info = dataclasses.replace(info, run=self.run["name"])
         self.log_path = self.session.log_path(self.run)
         try:
-            self.log = McapLog(self.log_path)
+            with writing(self.log_path, "cannot start the log"):
+                self.log = McapLog(self.log_path)
+                self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
+                                  {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
+            self.journal = self.session.journal(self.run)
+            if self.recovered:
+                runs = sorted({p.run for p in self.recovered})
+                self._log_event(EventKind.DATASET_RECOVERED, f"{len(self.recovered)} dataset points of run(s) "
+                                f"{', '.join(map(str, runs))} recovered from the journal", points=len(self.recovered),
+                                runs=runs)
             plant_seed, alg_seed = np.random.SeedSequence([plan.seed, self.run["id"]]).spawn(2)
-            self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
-                              {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
             try:
                 self.plant = registry.make_plant(plan.cfg.backend, plan.cfg.plant, plan.obj.spec, plant_seed,
                                                  int(self.session.setup.get("seed", 0)))
             except PlantFault as exc:  # e.g. the start grasp did not hold
                 self.setup_failure = exc
                 status, _ = settle_status(None, exc)
-                self.log(EventRecord(0, EventKind.TRACE_FAILED, f"{status}: {exc}", {"status": status}))
+                self._log_event(EventKind.TRACE_FAILED, f"{status}: {exc}", status=status)
                 return self
             self.runner = Runner(self.plant, plan.cfg.algorithm, np.random.default_rng(alg_seed),
                                  _Tee(self.log, self.progress), dataset=self.dataset, model=self.model)
+            self.runner.dataset.listener = self._record_point
         except BaseException as exc:
-            self.__exit__(type(exc), exc, None)
+            if self.__exit__(type(exc), exc, None):  # stopped by a signal before it began: recorded
+                self.runner = None
+                return self
             raise
         return self
 
+    def _log_event(self, kind: EventKind, message: str, **data: Any) -> None:
+        if self.log is not None:
+            with writing(self.log.path):
+                self.log(EventRecord(0 if self.runner is None else self.runner.state.t, kind, message, data))
+
+    def _record_point(self, u: np.ndarray, dz: np.ndarray, phase: str) -> None:
+        """A new dataset point: into the journal, then the log's record of its action to disk."""
+        if self.journal is not None:
+            self.journal(u, dz, phase)
+        if self.log is not None:
+            with writing(self.log.path):
+                self.log.flush()
+
     def body(self) -> None:
-        """What the plan asks of the runner: explore (or fit) when there is no model, then trace."""
+        """What the plan asks of the runner: explore (a new grasp's actions, then fit on all), or
+        trace, exploring first when there is no model and refitting when the dataset holds
+        points the model was not fitted on (recovered from a run that never saved)."""
         r, plan = self.runner, self.plan
         if r is None:  # the plant could not be built: nothing to run
             return
-        if r.model is None:
-            if plan.explore == 0 and len(r.dataset) >= 2:
-                r.fit()
-            else:
-                r.explore(plan.explore)
-        if plan.trajectory is not None:
-            r.trace(plan.trajectory)
+        if plan.trajectory is None:
+            r.explore(plan.explore) if plan.explore > 0 else r.fit()
+            return
+        if r.model is None and not (plan.explore == 0 and len(r.dataset) >= 2):
+            r.explore(plan.explore)
+        elif r.model is None or getattr(r.model, "n_points_", len(r.dataset)) < len(r.dataset):
+            r.fit()
+        r.trace(plan.trajectory)
 
     def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> bool:
+        if self.outcome is not None:  # closed already (on the way out of __enter__)
+            return False
         r = self.runner
         status, reason = settle_status(r.state.status if r is not None else None, exc or self.setup_failure)
+        self.signal = signals.signum_of(exc) if exc is not None else None
         try:
-            if r is not None:
-                if exc is not None and not isinstance(exc, PlantFault):
-                    r.state.status, r.state.reason = status, reason
-                    if status == RunStatus.INTERRUPTED:
-                        r.event(EventKind.INTERRUPTED, f"stopped: {reason}")
-                    else:
-                        r.event(EventKind.TRACE_FAILED, f"{status}: {reason}", status=status)
-            elif exc is not None and self.log is not None:
-                kind = EventKind.INTERRUPTED if status == RunStatus.INTERRUPTED else EventKind.TRACE_FAILED
-                self.log(EventRecord(0, kind, f"setup: {reason}", {"status": status}))
+            with signals.deferred():
+                if r is not None:
+                    if exc is not None and not isinstance(exc, PlantFault):
+                        r.state.status, r.state.reason = status, reason
+                        if status == RunStatus.INTERRUPTED:
+                            r.event(EventKind.INTERRUPTED, f"stopped: {reason}")
+                        else:
+                            r.event(EventKind.TRACE_FAILED, f"{status}: {reason}", status=status)
+                elif exc is not None:
+                    kind = EventKind.INTERRUPTED if status == RunStatus.INTERRUPTED else EventKind.TRACE_FAILED
+                    self._log_event(kind, f"setup: {reason}", status=status)
+        except StorageError:
+            pass  # the log cannot take it; the manifest still records the run below
         finally:
             self._close(status, reason)
-        # a fault of the plant and Ctrl-C are outcomes of the run; anything else goes on up
-        return isinstance(exc, (PlantFault, KeyboardInterrupt))
+        # a plant's fault and a signal are outcomes of the run; anything else goes on up
+        return isinstance(exc, PlantFault) or self.signal is not None
 
     def _close(self, status: RunStatus, reason: str) -> None:
-        r = self.runner
-        metrics = r.state.summary() if r is not None else {"status": status, "reason": reason}
-        metrics["status"] = status
-        if reason and not metrics.get("reason"):
-            metrics["reason"] = reason
-        metrics["wall_time_s"] = time.perf_counter() - self.t_start
+        with signals.deferred():  # a signal now waits until everything is saved
+            problems = self._save()
+            if problems:
+                status, reason = RunStatus.FAILED, f"not saved: {problems[0]}"
+            r = self.runner
+            metrics = r.state.summary() if r is not None else {"status": status, "reason": reason}
+            metrics["status"] = status
+            metrics["reason"] = reason if problems or not metrics.get("reason") else metrics["reason"]
+            if r is not None:
+                metrics["dataset_points"] = len(r.dataset)
+                metrics["model_sha256"] = self.session.model_sha256()
+                metrics["grasp_held"] = self.grasp_held
+            metrics["wall_time_s"] = time.perf_counter() - self.t_start
+            if self.log is not None:
+                try:
+                    with writing(self.log.path, "cannot finish the log"):
+                        self.log.summary(metrics)
+                        self.log.close()
+                except StorageError as exc:
+                    problems.append(str(exc))
+            try:
+                self.session.end_run(self.run, status, metrics)
+            except StorageError as exc:
+                problems.append(f"{exc} (the run stays 'running' there, and reads as 'crashed')")
+            self.outcome = Outcome(self.session.path, self.run, status, metrics, self.log_path, self.signal)
+        self.outcome.late_signal = signals.take()
+        if problems:
+            more = f" (and {len(problems) - 1} more failed writes)" if len(problems) > 1 else ""
+            raise StorageError(f"{problems[0]}{more}; the run is recorded as failed")
+
+    def _save(self) -> list[str]:
+        """Close the plant and the journal, save D and the models; what failed, in one line each."""
+        problems = []
         try:
             if self.plant is not None:
+                try:  # how the run leaves the object: still held? (a GraspWeak stop must)
+                    self.grasp_held = bool(self.plant.status().grasp_held)
+                except Exception:
+                    self.grasp_held = None
                 self.plant.close()
-        finally:
+        except Exception as exc:  # closing must go on to the saving
+            problems.append(f"closing the plant failed: {exc}")
+        if self.journal is not None:
             try:
-                if r is not None:
-                    metrics["dataset_points"] = len(r.dataset)
-                    self.session.save_model(r.dataset, r.model)
-            finally:
-                try:
-                    if self.log is not None:
-                        self.log.summary(metrics)
-                finally:
-                    if self.log is not None:
-                        self.log.close()
-                    self.session.end_run(self.run, status, metrics)
-                    self.outcome = Outcome(self.session.path, self.run, status, metrics, self.log_path)
+                self.journal.close()
+            except StorageError as exc:
+                problems.append(str(exc))
+        r = self.runner
+        if r is not None:
+            try:
+                self.session.save_model(r.dataset, r.model, self.journal.lines if self.journal is not None else None)
+            except StorageError as exc:
+                problems.append(str(exc))
+        return problems
 
 
 def _open_session(plan: RunPlan) -> Session:
@@ -206,28 +293,48 @@ def _open_session(plan: RunPlan) -> Session:
     return Session.open(plan.session_dir)
 
 
+def _starting_point(session: Session, plan: RunPlan) -> tuple[Dataset | None, ManipulationModel | None, list[Point]]:
+    """What the run starts from, read under the lock: (dataset, model, the recovered points)."""
+    if plan.start_from is not None:
+        dataset, model = plan.start_from
+        if plan.create is not None and dataset is not None:
+            session.save_model(dataset, model, journal_lines=0)  # the new session starts as a copy of the source
+        return dataset, model, []
+    if plan.create is not None:
+        return None, None, []
+    session.check_compatible(plan.cfg.backend, registry.get(plan.cfg.backend).control_dim,
+                             plan.cfg.algorithm.model.pom_dims, plan.any_backend)
+    recovered = session.unsaved_points()
+    dataset, model = session.load_dataset(), session.load_model()
+    if model is None and plan.explore < 2 and (dataset is None or len(dataset) < 2):
+        raise UserError(f"{session.path}: the session has no model; explore first or pass --initial N (N >= 2)")
+    return dataset, model, recovered
+
+
+def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: ManipulationModel | None) -> RunInfo:
+    """The plan's RunInfo with what only the session knows: the model the run starts with."""
+    info = plan.info
+    if plan.start_from is None and plan.create is not None:
+        return dataclasses.replace(info, model_from=None, model_initial=plan.explore)
+    points = len(dataset) if dataset is not None else 0
+    explored = dataset.phase.count(Phase.EXPLORE) if dataset is not None else 0
+    described = json.loads(json.dumps(model.describe(), default=float)) if model is not None else None
+    sha = session.model_sha256() if plan.start_from is None else info.source_model_sha256
+    if plan.trajectory is not None and model is not None and plan.start_from is None:  # traced with the session's model
+        info = dataclasses.replace(info, initial=0, d=None, a=None)
+    elif plan.start_from is None:
+        info = dataclasses.replace(info, model_from=None)
+    initial = explored if plan.trajectory is not None and model is not None else explored + info.initial
+    return dataclasses.replace(info, model_points=points, model_initial=initial, model_sha256=sha, model=described)
+
+
 def execute(plan: RunPlan, progress: Progress = no_progress) -> Outcome:
     """Run a plan: open or create its session, lock it, load, run, save (see CommandRun)."""
     session = _open_session(plan)
     with session.lock():
-        if plan.start_from is not None:
-            dataset, model = plan.start_from
-            if plan.create is not None and dataset is not None:
-                session.save_model(dataset, model)  # the new session starts as a copy of the source
-        elif plan.create is not None:
-            dataset, model = None, None
-        else:
-            session.check_compatible(plan.cfg.backend, registry.get(plan.cfg.backend).control_dim,
-                                     plan.cfg.algorithm.model.pom_dims, plan.any_backend)
-            dataset, model = session.load_dataset(), session.load_model()
-            if model is None and plan.explore < 2 and (dataset is None or len(dataset) < 2):
-                raise UserError(f"{session.path}: the session has no model; explore first or pass --initial N (N >= 2)")
-        info = plan.info
-        if model is not None and plan.trajectory is not None:  # traced with a model it was given
-            info = dataclasses.replace(info, initial=0, model_points=len(dataset) if dataset is not None else 0)
-        elif plan.start_from is None:
-            info = dataclasses.replace(info, model_from=None)
-        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model)
+        dataset, model, recovered = _starting_point(session, plan)
+        info = _info(session, plan, dataset, model)
+        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered)
         with run:
             run.body()
     assert run.outcome is not None

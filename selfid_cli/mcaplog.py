@@ -17,8 +17,8 @@ Channels (JSON messages, jsonschema schemas)::
 
 Crash safety: the writer flushes (finishes the chunk in progress and writes it out) after every
 executed action's observation, so a killed process loses at most the step in flight. A file
-that was never finished has no summary section; ``read_log`` then falls back to a non-seeking
-read of the complete chunks.
+that was never finished has no summary section; ``read_log`` reads it record by record up to
+its torn tail, and tells such a file from a damaged one (selfid_cli.logread).
 """
 
 from __future__ import annotations
@@ -30,11 +30,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.records import Channel, Message
-from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
+from selfid_cli.logread import scan_log
 
 _VEC = {"type": "array", "items": {"type": "number"}}
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
@@ -128,7 +127,9 @@ class McapLog:
         self.write("/run", {"command": command, "variant": variant, "seed": int(seed), "info": info})
         self.flush()
 
-    def __call__(self, rec: Record) -> None:
+    def __call__(self, rec: Record, flush: bool = True) -> None:
+        """Write a record; an observation is flushed unless ``flush`` is False (the caller flushes
+        once what must reach the disk first has: the dataset point of an exploratory action)."""
         ns = time.time_ns()
         if isinstance(rec, ControlRecord):
             self.write("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
@@ -139,7 +140,8 @@ class McapLog:
             if rec.z_true is not None:
                 self.write("/pom_true", {"timestamp": _stamp(ns), "frame_id": self._frame,
                                          "pose": _pose_m(rec.z_true)}, ns)
-            self.flush()  # the flush policy: everything up to this observation is on disk
+            if flush:
+                self.flush()  # the flush policy: everything up to this observation is on disk
         elif isinstance(rec, ReferenceRecord):
             self.write("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
                                       "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
@@ -175,32 +177,13 @@ class McapLog:
 def iter_log(path: str | Path) -> Iterator[tuple[str, int, dict]]:
     """(topic, log_time_ns, message) for every message in the file, in file order.
 
-    A non-seeking read of the records one after another: it works the same on finished files
-    and on files of killed processes, where it stops at the truncated tail (the step in flight).
+    A non-seeking read of the records one after another (selfid_cli.logread): it works the same
+    on finished files and on files of killed processes, where it stops at the torn tail (the
+    step in flight); a damaged file raises ``LogError``.
     """
-    channels: dict[int, str] = {}
-    with open(path, "rb") as f:
-        records = StreamReader(f, skip_magic=False, emit_chunks=False).records
-        while True:
-            try:
-                rec = next(records)
-            except StopIteration:
-                return
-            except Exception:  # EndOfFile or a torn record at the end of an unfinished file
-                return
-            if isinstance(rec, Channel):
-                channels[rec.id] = rec.topic
-            elif isinstance(rec, Message):
-                try:
-                    msg = json.loads(rec.data)
-                except ValueError:
-                    return
-                yield channels.get(rec.channel_id, "?"), rec.log_time, msg
+    yield from scan_log(path).messages
 
 
 def read_log(path: str | Path) -> dict[str, list[dict]]:
     """All messages of a log grouped by topic (without the leading '/'), in file order."""
-    out: dict[str, list[dict]] = {}
-    for topic, _ns, msg in iter_log(path):
-        out.setdefault(topic.lstrip("/"), []).append(msg)
-    return out
+    return scan_log(path).by_topic()

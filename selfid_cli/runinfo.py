@@ -16,9 +16,17 @@ class RunInfo:
 
     initial: exploratory actions made in this run before tracing (0 when it used a model it was
         given); d and a: their split into random and density-chosen (Alg. 2).
-    sigma: the MPC optimization scale the run used, action units.
-    condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions).
-    model_points: points in the dataset behind the model the trace started with (0: none yet).
+    sigma: the MPC optimization scale the run used, action units; alpha, gamma and
+        waypoint_spacing: the loop's (Alg. 1), mm.
+    condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions);
+        experiment: the name of the sweep (experiment file) the run is a cell of ('' outside one).
+    model_points: points in the dataset the run starts with (0: none yet); model_initial: the
+        initial exploratory actions behind the model the trace uses -- made in this run, or in
+        the session's earlier runs when it traces with the session's model (Fig. 9's level).
+    model_sha256, model: the hash of the model file the run starts with and its hyperparameters
+        (ManipulationModel.describe); None when it starts without one.
+    object_params: the object as the backend knows it (a simulated object's whole file), if any.
+    versions: selfid's, Python's and each library's version.
     For a transfer: the source session, its object, its dataset size and its model's sha256.
     """
 
@@ -43,6 +51,15 @@ class RunInfo:
     source_object: str | None = None
     source_points: int | None = None
     source_model_sha256: str | None = None
+    experiment: str = ""
+    alpha: float | None = None
+    gamma: float | None = None
+    waypoint_spacing: float | None = None
+    model_initial: int = 0
+    model_sha256: str | None = None
+    model: dict | None = None
+    object_params: dict | None = None
+    versions: dict | None = None
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -1,13 +1,10 @@
 """The commands as a user runs them: outputs, exit codes, sessions, logs, bad input."""
 
 import json
-import os
 import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
+import blocking
 import pytest
 from mcap.reader import make_reader
 
@@ -141,26 +138,14 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp
     assert not (tmp_path / "t").exists()
 
 
-TESTS = Path(__file__).resolve().parent
-
-
 def _blocking_trace(tmp_path, cli):
     """An explored session of the toy backend and a `selfid trace` process on it whose plant,
     after 15 steps, writes a marker and waits: the test signals it at that known point."""
     s = tmp_path / "toy"
     code, out, err = cli("explore", "--session", s, "--backend", "toy", "--initial", "8", "-q")
     assert code == 0, out + err
-    marker = tmp_path / "waiting"
-    cfg = tmp_path / "block.yaml"
-    cfg.write_text(f"backend: toy\ntoy: {{block_after: 15, marker: {marker}}}\n")
-    env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(TESTS)}
-    proc = subprocess.Popen([sys.executable, "-c", "import toybackend; from selfid_cli.cli import main; main()",
-                             "trace", "spiral", "--session", str(s), "--config", str(cfg), "-q"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
-    deadline = time.time() + 120
-    while not (marker.exists() and marker.read_text()) and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.01)
-    assert marker.exists(), proc.communicate()
+    cfg, marker = blocking.toy_config(tmp_path, block_after=15)
+    proc = blocking.start(["trace", "spiral", "--session", s, "--config", cfg, "-q"], marker)
     return s, proc
 
 

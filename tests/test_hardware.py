@@ -433,6 +433,7 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
 
     import cv2
 
+    from selfid_cli.logread import LogError
     from selfid_cli.mcaplog import read_log
     frames = tmp_path / "frames"
     frames.mkdir()
@@ -452,7 +453,13 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
                              "--initial", "150", "--config", str(run), "-q"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
     log = tmp_path / "s" / "runs" / "001-explore.mcap"
-    emu.wait_until(lambda: proc.poll() is not None or (log.exists() and len(read_log(log).get("control", [])) >= 5),
+    def controls() -> int:  # in the log being written (just created, it may not be a log yet)
+        try:
+            return len(read_log(log).get("control", []))
+        except LogError:
+            return 0
+
+    emu.wait_until(lambda: proc.poll() is not None or (log.exists() and controls() >= 5),
                    timeout=60, what="5 controls in the run's log")
     assert proc.poll() is None, proc.communicate()
     assert any(emu.servos[i].torque for i in (1, 2, 3))

@@ -1,8 +1,8 @@
 """A third backend, defined outside selfid: a linear plant with noise, registered with one call.
 
 Importing this module registers the backend ``toy``. It also serves the tests that stop a
-running command: with ``block_after: N`` the plant, after N executed steps, writes its pid to
-``marker`` and waits there (in small sleeps, so signals are handled), so a test can signal the
+running command: with ``block_after: N`` the plant, after N executed steps, appends its pid to
+``marker`` (a line) and waits there (in small sleeps, so signals are handled), so a test can signal the
 process at a known point instead of racing it.
 """
 
@@ -55,8 +55,8 @@ class ToyPlant(PlantBase):
         self.z = self.z + np.r_[self.A @ applied, 0.0]
         self.steps += 1
         if self.cfg.block_after and self.steps == self.cfg.block_after:
-            with open(self.cfg.marker, "w") as f:
-                f.write(str(os.getpid()))
+            with open(self.cfg.marker, "a") as f:  # one line per waiting plant (a sweep's workers share it)
+                f.write(f"{os.getpid()}\n")
             while True:  # until a signal ends the process
                 time.sleep(0.01)
         return self._obs(requested=u, applied=applied)

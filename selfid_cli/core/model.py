@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -62,11 +63,16 @@ class ModelParams:
 @dataclasses.dataclass
 class Dataset:
     """D = {(u_i, dz_i)}: executed controls U (P, C) in action units and observed POM motions
-    dZ (P, 3) in mm, with the phase of each point ('explore' or 'adapt')."""
+    dZ (P, 3) in mm, with the phase of each point ('explore' or 'adapt').
+
+    ``listener(u, dz, phase)``, if set, hears of every point as it is added (a session records
+    them as they are made); a copy has none."""
 
     U: np.ndarray
     dZ: np.ndarray
     phase: list[str]
+    listener: Callable[[np.ndarray, np.ndarray, str], None] | None = dataclasses.field(
+        default=None, compare=False, repr=False)
 
     @classmethod
     def empty(cls, C: int, dims: int = 3) -> Dataset:
@@ -79,6 +85,8 @@ class Dataset:
         self.U = np.vstack([self.U, np.asarray(u, dtype=float)[None, :]])
         self.dZ = np.vstack([self.dZ, np.asarray(dz, dtype=float)[None, :]])
         self.phase = [*self.phase, phase]
+        if self.listener is not None:
+            self.listener(self.U[-1], self.dZ[-1], phase)
 
     def copy(self) -> Dataset:
         return Dataset(self.U.copy(), self.dZ.copy(), list(self.phase))

@@ -1,0 +1,109 @@
+"""Reading MCAP logs whole, and telling a log cut short from a damaged one.
+
+``scan_log`` reads a file record by record (no seeking, so it works on the logs of killed
+processes) and checks each: chunk CRCs, that every message decodes, that records fit the file.
+A log whose writer was killed ends in a torn record or simply stops: it is *incomplete*, and
+everything before the tear is returned. Anything else that does not read -- an empty file, a
+file that is not MCAP, a bad record or checksum before the end, a finished file (MCAP magic at
+its end) that does not read through to its footer -- is *corrupt*: ``LogError``, naming the file
+and where.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+from pathlib import Path
+
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Footer, Message
+from mcap.stream_reader import breakup_chunk
+
+from selfid_cli.errors import UserError
+
+MAGIC = b"\x89MCAP0\r\n"
+_KNOWN = {int(op) for op in Opcode}
+
+
+class LogError(UserError):
+    """A file that is not a readable MCAP log."""
+
+
+@dataclasses.dataclass
+class LogScan:
+    """messages: (topic, log_time_ns, message) in file order; finished: the writer closed the
+    file (it reads through to its footer); torn_at: the byte offset where an unfinished log stops."""
+
+    path: Path
+    messages: list[tuple[str, int, dict]]
+    finished: bool
+    torn_at: int | None = None
+
+    def by_topic(self) -> dict[str, list[dict]]:
+        """The messages grouped by topic (without the leading '/'), in file order."""
+        out: dict[str, list[dict]] = {}
+        for topic, _ns, msg in self.messages:
+            out.setdefault(topic.lstrip("/"), []).append(msg)
+        return out
+
+
+def scan_log(path: str | Path) -> LogScan:
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not data:
+        raise LogError(f"{path}: empty file (0 bytes), not a log")
+    if not data.startswith(MAGIC):
+        raise LogError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+    closed = len(data) >= 2 * len(MAGIC) and data.endswith(MAGIC)
+
+    def corrupt(pos: int, why: str) -> LogError:
+        return LogError(f"{path}: corrupt at byte {pos} of {len(data)}: {why}")
+
+    channels: dict[int, str] = {}
+    messages: list[tuple[str, int, dict]] = []
+    pos = len(MAGIC)
+    while pos < len(data):
+        if len(data) - pos < 9 or pos + 9 + int.from_bytes(data[pos + 1:pos + 9], "little") > len(data):
+            if closed:
+                raise corrupt(pos, "a record runs past the end of a finished file")
+            return LogScan(path, messages, False, pos)  # the writer was killed mid-write
+        opcode, length = data[pos], int.from_bytes(data[pos + 1:pos + 9], "little")
+        if opcode not in _KNOWN:
+            raise corrupt(pos, f"unknown record type {opcode:#04x}")
+        body = data[pos + 9:pos + 9 + length]
+        stream = ReadDataStream(io.BytesIO(body))
+        try:
+            if opcode == Opcode.CHUNK:
+                records = breakup_chunk(Chunk.read(stream), validate_crc=True)
+            elif opcode == Opcode.CHANNEL:
+                records = [Channel.read(stream)]
+            elif opcode == Opcode.MESSAGE:
+                records = [Message.read(stream, length)]
+            elif opcode == Opcode.FOOTER:
+                Footer.read(stream)
+                if data[pos + 9 + length:] != MAGIC:
+                    raise ValueError("the footer is not followed by the closing magic")
+                return LogScan(path, messages, True)
+            else:  # schemas, indexes, statistics: nothing the report reads
+                records = []
+        except Exception as exc:  # a bad chunk (CRC, compression) or record
+            raise corrupt(pos, f"{Opcode(opcode).name.lower()} record: {exc or type(exc).__name__}") from None
+        for rec in records:
+            if isinstance(rec, Channel):
+                channels[rec.id] = rec.topic
+            elif isinstance(rec, Message):
+                if rec.channel_id not in channels:
+                    raise corrupt(pos, f"a message on channel {rec.channel_id}, which the log never defined")
+                try:
+                    messages.append((channels[rec.channel_id], rec.log_time, json.loads(rec.data)))
+                except ValueError:
+                    raise corrupt(pos, f"a message on {channels[rec.channel_id]} is not JSON") from None
+        pos += 9 + length
+    if closed:
+        raise corrupt(pos, "no footer")
+    return LogScan(path, messages, False, pos)

@@ -1,0 +1,105 @@
+"""Durable files: atomic replacement, hashes, versions, and one-line errors for failed writes.
+
+Every file of a session is written atomically (a temporary file in the same folder, fsync,
+rename, fsync of the folder), so a crash leaves either the old or the new version, never half
+a file. A write that fails (disk full, permission denied, a folder where a file should be)
+raises ``StorageError`` naming the file and the system's reason, in one line, with no chained
+traceback; the temporary file is removed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import hashlib
+import io
+import json
+import os
+import platform
+import tempfile
+from collections.abc import Iterator
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from selfid_cli import __version__
+from selfid_cli.errors import StorageError
+
+LIBRARIES = ("numpy", "scikit-learn", "scipy", "joblib", "mujoco", "mcap", "typer", "pyyaml",
+             "opencv-python-headless", "pupil-apriltags", "dynamixel-sdk", "matplotlib")
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def versions() -> dict:
+    """selfid's, Python's and each library's version (None: not installed)."""
+    out: dict[str, str | None] = {"selfid": __version__, "python": platform.python_version()}
+    for lib in LIBRARIES:
+        try:
+            out[lib] = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            out[lib] = None
+    return out
+
+
+def reason(exc: OSError) -> str:
+    """The system's reason for a failed file operation, without the path (the caller names it)."""
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
+@contextlib.contextmanager
+def writing(path: Path | str, what: str = "cannot write") -> Iterator[None]:
+    """Turn an OSError inside into one ``StorageError``: 'PATH: cannot write: REASON'."""
+    try:
+        yield
+    except OSError as exc:
+        raise StorageError(f"{path}: {what}: {reason(exc)}") from None
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that a crash leaves the old file or the new one."""
+    path = Path(path)
+    with writing(path):
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            os.fchmod(fd, 0o666 & ~_umask())
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    try:  # make the rename durable too
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+
+
+def atomic_write_json(path: Path, obj: Any) -> None:
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def joblib_bytes(obj: Any) -> bytes:
+    import joblib
+    buf = io.BytesIO()
+    joblib.dump(obj, buf, compress=3)
+    return buf.getvalue()
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()

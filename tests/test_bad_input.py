@@ -1,0 +1,173 @@
+"""Every bad input of issue 14, one group per test: one line naming the problem, exit 2 (1 for a file
+that cannot be written), no traceback, nothing written or changed."""
+
+import json
+import os
+from pathlib import Path
+
+import blocking
+import joblib
+import pytest
+
+from selfid_cli import storage
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def _one_line(code, out, err, needle, exit_code=2):
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert code == exit_code, out + err
+    assert len(lines) == 1 and lines[0].startswith("selfid: error: ") and needle in lines[0], err
+    assert "Traceback" not in out + err
+
+
+@pytest.fixture
+def toy_session(toy, tmp_path, cli):
+    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
+    s = tmp_path / "s"
+    code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
+    assert code == 0, out + err
+    return s
+
+
+FILES = {
+    "huge keypoint": ("traj", "keypoints:\n  - [1.0e+300, 0.0]\n", "bad.yaml:2: keypoints[0]: 1e+300 mm is beyond"),
+    "self-referencing anchor": ("traj", "keypoints: &k\n  - *k\n", "bad.yaml:1: not valid YAML: a self-referencing"),
+    "tiny waypoint spacing": ("config", "algorithm:\n  loop:\n    waypoint_spacing: 1.0e-9\n",
+                              "waypoint_spacing: 1e-09 mm would cut the"),
+    "duplicate key in a config": ("config", "algorithm:\n  mpc: {sigma: 0.1}\n  mpc: {sigma: 0.2}\n",
+                                  "bad.yaml:3: duplicate key 'mpc'"),
+    "duplicate key in a trajectory": ("traj", "keypoints: [[1, 0]]\nkeypoints: [[2, 0]]\n",
+                                      "bad.yaml:2: duplicate key 'keypoints'"),
+    "duplicate keypoints": ("traj", "keypoints:\n  - [1, 0]\n  - [1, 0]\n",
+                            "bad.yaml:3: keypoints[1]: [1, 0] repeats keypoints[0]"),
+    "first keypoint at the start": ("traj", "keypoints:\n  - [0, 0]\n  - [1, 0]\n", "repeats the start"),
+    "a 1 m object": ("object", "name: slab\nshape: {type: circle, diameter_mm: 1000}\n",
+                     "bad.yaml:2: shape: the object is 1000 mm across"),
+    "another object under a shipped name": ("object", "name: orange_cube\nshape: {type: circle, diameter_mm: 40}\n",
+                                            "bad.yaml:1: name: 'orange_cube' is the name of a shipped object"),
+    "duplicate key in an object": ("object", "name: a\nname: b\nshape: {type: circle, diameter_mm: 40}\n",
+                                   "bad.yaml:2: duplicate key 'name'"),
+    "far away from the palm": ("traj", "keypoints:\n  - [0, 3]\n  - [0, 6]\n  - [0, 9]\n",
+                               "trajectory 'bad' leaves the reachable region of 'orange_cube'"),
+}
+
+
+@pytest.mark.parametrize("case", list(FILES))
+def test_bad_files(case, tmp_path, cli):
+    kind, text, needle = FILES[case]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    s = tmp_path / "new"
+    args = {"traj": ["trace", bad, "--session", s, "--create", "-q"],
+            "config": ["trace", "square", "--session", s, "--create", "--config", bad, "-q"],
+            "object": ["explore", "--session", s, "--object", bad, "-q"]}[kind]
+    code, out, err = cli(*args)
+    _one_line(code, out, err, needle)
+    assert not s.exists()
+
+
+def test_numbers_in_e_notation_are_numbers(tmp_path, cli):
+    bad = tmp_path / "cfg.yaml"
+    bad.write_text("algorithm:\n  loop:\n    gamma: 1.0e9\n    waypoint_spacing: not-a-number\n")
+    code, out, err = cli("trace", "square", "--session", tmp_path / "s", "--create", "--config", bad, "-q")
+    _one_line(code, out, err, "bad" if False else "cfg.yaml:4: algorithm.loop.waypoint_spacing: expected a number")
+
+
+OPTIONS = {
+    "--create on a file": (["trace", "square", "--session", "{file}", "--create", "-q"],
+                           "with --create, --session must be a new (or empty) folder"),
+    "sweep --jobs 0": (["sweep", "variants", "--jobs", "0"], "--jobs must be at least 1, got 0"),
+    "plant check --rays 0": (["plant", "check", "--rays", "0"], "--rays must be at least 3, got 0"),
+    "plant check --steps -1": (["plant", "check", "--steps", "-1"], "--steps must be at least 1, got -1"),
+    "hardware check --frames -3": (["hardware", "check", "--frames", "-3"], "--frames must be at least 1, got -3"),
+    "explore --initial 1": (["explore", "--session", "{new}", "--initial", "1"], "--initial must be at least 2"),
+    "trace --seed -1": (["trace", "square", "--session", "{new}", "--create", "--seed", "-1"], "--seed must be >= 0"),
+}
+
+
+@pytest.mark.parametrize("case", list(OPTIONS))
+def test_bad_options(case, tmp_path, cli):
+    args, needle = OPTIONS[case]
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    before = _snapshot(tmp_path)
+    code, out, err = cli(*[a.format(file=f, new=tmp_path / "new") for a in args])
+    _one_line(code, out, err, needle)
+    assert _snapshot(tmp_path) == before and not (tmp_path / "new").exists()
+
+
+def _damage(s: Path, case: str) -> None:
+    m = json.loads((s / "manifest.json").read_text())
+    if case in ("no runs", "no setup"):
+        del m["runs" if case == "no runs" else "setup"]
+    elif case == "runs/ is a file":
+        for p in (s / "runs").iterdir():
+            p.unlink()
+        (s / "runs").rmdir()
+        (s / "runs").write_text("")
+    elif case == "dataset of the wrong shape":
+        arrays = joblib.load(s / "dataset.joblib")
+        arrays["U"] = arrays["U"][:, :1]
+        joblib.dump(arrays, s / "dataset.joblib")
+        m["artifacts"]["dataset.joblib"]["sha256"] = storage.sha256((s / "dataset.joblib").read_bytes())
+        (s / "dataset.journal").unlink()
+    (s / "manifest.json").write_text(json.dumps(m))
+
+
+SESSIONS = {
+    "no runs": "'runs' is missing or not a list; the manifest is damaged",
+    "no setup": "'setup' is missing or not a mapping; the manifest is damaged",
+    "runs/ is a file": "runs: not a folder",
+    "dataset of the wrong shape": "do not make a dataset of 2 controls",
+}
+
+
+@pytest.mark.parametrize("case", list(SESSIONS))
+def test_damaged_sessions(case, toy_session, tmp_path, cli):
+    _damage(toy_session, case)
+    before = _snapshot(toy_session)
+    line = tmp_path / "line.yaml"
+    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
+    code, out, err = cli("trace", line, "--session", toy_session, "-q")
+    _one_line(code, out, err, SESSIONS[case])
+    assert _snapshot(toy_session) == before
+
+
+def test_a_session_that_cannot_be_read(toy_session, tmp_path, cli, monkeypatch):
+    """A folder the user may not read (chmod 000; as root, reading is made to fail the same way)."""
+    line = tmp_path / "line.yaml"
+    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
+    before = _snapshot(toy_session)
+    if os.geteuid() == 0:
+        real = Path.read_text
+
+        def deny(self, *a, **kw):
+            if self.name == "manifest.json":
+                raise PermissionError(13, "Permission denied", str(self))
+            return real(self, *a, **kw)
+        monkeypatch.setattr(Path, "read_text", deny)
+        code, out, err = cli("trace", line, "--session", toy_session, "-q")
+        monkeypatch.undo()
+    else:
+        toy_session.chmod(0)
+        try:
+            code, out, err = cli("trace", line, "--session", toy_session, "-q")
+        finally:
+            toy_session.chmod(0o755)
+    _one_line(code, out, err, "Permission denied")
+    assert _snapshot(toy_session) == before
+
+
+def test_help_says_what_the_commands_do(cli):
+    code, out, _ = cli("trace", "--help")
+    assert code == 0 and "created if new" not in out and "--create" in out
+    assert "--quiet" in out and "<bool>" not in out and "BOOLEAN" not in out
+    code, out, _ = cli("plant", "check", "--help")
+    assert code == 0 and "session" not in out
+    code, out, _ = cli("transfer", "--help")
+    assert code == 0 and "--backend" in out and "--force" in out
+    code, out, err = cli()
+    assert code == 0 and "Usage: selfid" in out and "explore" in out and not err.strip()
