@@ -29,204 +29,29 @@ every figure from those logs alone.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import itertools
+import os
 import shutil
+import signal
+import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Literal
 
 from joblib import Parallel, delayed, parallel_config
 
-from selfid_cli.core.params import ParamError, param, params
+from selfid_cli import signals
 from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import UserError
-from selfid_cli.resources import resolve
-from selfid_cli.session import Session, atomic_write_json
-from selfid_cli.typedyaml import build, load_yaml
+from selfid_cli.experiment import Cell, Experiment, cell_folder, cells, load_experiment, variant_config
+from selfid_cli.lifecycle import execute
+from selfid_cli.session import Session
+from selfid_cli.storage import atomic_write_json, writing
 
+__all__ = ["Cell", "Experiment", "cells", "load_experiment", "run_cell", "run_sweep", "summary_lines"]
 
-@params
-class GridSpec:
-    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
-    object: tuple[str, ...] = param(default=("orange_cube",), help="objects (names or paths)")
-    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories (names or paths)")
-    initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions", ge=2)
-    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale, action units", ge=0)
-    repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
-    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
-    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
-
-
-@params
-class TransferSpec:
-    source_object: str = param(default="orange_cube", help="object the source models are explored on")
-    source_initial: int = param(default=25, help="initial exploratory actions of the source sessions", ge=2)
-    objects: tuple[str, ...] = param(default=("pill_bottle",), help="target objects")
-    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories traced on each target")
-    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
-    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale", ge=0)
-    repeats: int = param(default=1, help="repeats (each with its own source session)", ge=1)
-    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
-    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
-
-
-@params
-class VariantSpec:
-    """A named variant for this experiment: a preset plus algorithm overrides (an ablation)."""
-
-    base: Literal["default", "paper"] = param(default="default", help="the preset it starts from")
-    algorithm: dict = param(default_factory=dict, help="overrides of AlgorithmParams, as in a config file")
-
-
-@params
-class Experiment:
-    name: str = param(help="experiment name")
-    out: str = param(help="output folder (relative to the current directory)")
-    description: str = param(default="", help="what the experiment shows")
-    n_jobs: int = param(default=2, help="parallel jobs (-1: all cores)")
-    backend: str | None = param(default=None, help="joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
-    config: str | None = param(default=None, help="a run config file applied to every cell (see docs/configuration.md)")
-    variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
-    conditions: dict[str, dict] = param(default_factory=dict, help="named overrides of the plant's (or the algorithm's) "
-                                        "settings, as in a config file, e.g. {no-friction: {sim: {effects: ...}}}")
-    grid: GridSpec | None = param(default=None, help="ordinary cells")
-    transfer: TransferSpec | None = param(default=None, help="transfer cells")
-
-    def __post_init__(self):
-        if self.grid is None and self.transfer is None:
-            raise ParamError("grid", "give a grid, a transfer block, or both")
-        if self.n_jobs == 0:
-            raise ParamError("n_jobs", "must not be 0")
-
-
-@dataclasses.dataclass(frozen=True)
-class Cell:
-    """One session to run. kind: 'trace' (explore then trace), 'source' (explore only) or 'transfer'."""
-
-    kind: str
-    name: str
-    variant: str
-    object: str
-    trajectory: str | None
-    initial: int
-    sigma: float
-    repeat: int
-    seed: int
-    source: str | None = None
-    condition: str = ""
-
-    def info(self) -> dict:
-        return dataclasses.asdict(self)
-
-
-def _fmt(x: float) -> str:
-    return f"{x:g}".replace(".", "p")
-
-
-def _stem(name: str) -> str:
-    return Path(name).stem
-
-
-def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
-    path = resolve("experiments", name_or_path)
-    doc = load_yaml(path)
-    exp = build(Experiment, doc)
-    from selfid_cli.config import VARIANTS
-    for name in exp.variants:
-        if name in VARIANTS:
-            raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
-        _variant_config(exp, name, None, doc)  # validates the overrides now
-    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
-        for v in (block.variant if block is not None else ()):
-            if v not in VARIANTS and v not in exp.variants:
-                raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
-                                                  f"defined here: {', '.join(exp.variants) or 'none'})")
-        for c in (block.condition if block is not None else ()):
-            if c and c not in exp.conditions:
-                raise doc.error((key, "condition"), f"unknown condition {c!r} (defined here: "
-                                                    f"{', '.join(exp.conditions) or 'none'})")
-    for c in exp.conditions:
-        _variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
-    # check every object and trajectory now, so a typo fails before anything runs
-    from selfid_cli.plants import registry
-    from selfid_cli.trajectory_file import load_trajectory
-    cfg = _variant_config(exp, "default", exp.config)
-    backend = registry.get(cfg.backend)
-    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
-        if block is None:
-            continue
-        objs = block.object if isinstance(block, GridSpec) else (block.source_object, *block.objects)
-        for o in objs:
-            try:
-                backend.check_object(cfg.plant, o)
-            except UserError as exc:
-                raise doc.error((key, "object" if key == "grid" else "objects"), str(exc)) from None
-        for t in block.trajectory:
-            try:
-                load_trajectory(t)
-            except UserError as exc:
-                raise doc.error((key, "trajectory"), str(exc)) from None
-    return exp, path
-
-
-def _variant_config(exp: Experiment, variant: str, config: str | None, doc=None, condition: str = ""):
-    """The RunConfig of a cell: its variant (a preset, or a named variant's preset + overrides)
-    under its condition (overrides of the plant's settings)."""
-    import dataclasses as dc
-
-    from selfid_cli.config import apply_overlay, load_run_config
-    from selfid_cli.core.loop import AlgorithmParams
-    from selfid_cli.typedyaml import YamlDoc
-
-    spec = exp.variants.get(variant)
-    cfg = load_run_config(config, spec.base if spec else variant)
-    if spec is not None:
-        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
-        alg = build(AlgorithmParams, d, spec.algorithm, ("variants", variant, "algorithm"), base=cfg.algorithm)
-        cfg = dc.replace(cfg, algorithm=dc.replace(alg, variant=variant))
-    if condition:
-        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
-        cfg = apply_overlay(cfg, d, exp.conditions[condition], ("conditions", condition))
-    return cfg
-
-
-def _cond(condition: str) -> str:
-    return f"{condition}-" if condition else ""
-
-
-def _axes(**axes: tuple) -> list[dict]:
-    """Every combination of the named axes, the last one varying fastest."""
-    return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
-
-
-def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
-    """(sources, cells): sources must finish before the transfer cells that use them."""
-    out, sources = [], []
-    g = exp.grid
-    if g is not None:
-        for c in _axes(condition=g.condition, variant=g.variant, object=g.object, trajectory=g.trajectory,
-                       initial=g.initial, sigma=g.sigma, repeat=tuple(range(g.repeats))):
-            name = (f"{_cond(c['condition'])}{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}"
-                    f"-n{c['initial']}-s{_fmt(c['sigma'])}-r{c['repeat']}")
-            out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
-    tr = exp.transfer
-    if tr is not None:
-        for c in _axes(condition=tr.condition, variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
-            src = (f"source-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}"
-                   f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
-            sources.append(Cell("source", src, object=tr.source_object, trajectory=None, initial=tr.source_initial,
-                                seed=tr.seed0 + c["repeat"], **c))
-            for t in _axes(object=tr.objects, trajectory=tr.trajectory):
-                name = (f"transfer-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
-                        f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
-                out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
-    return sources, out
-
-
-def _cell_folder(out: str | Path, cell: Cell) -> Path:
-    return Path(out) / ("sources" if cell.kind == "source" else "cells") / cell.name
+NOT_RUN = "not run"  # a cell the sweep did not start (it was stopped first)
 
 
 def _completed_run(folder: Path) -> dict | None:
@@ -238,7 +63,7 @@ def _completed_run(folder: Path) -> dict | None:
 
 
 def _skipped(cell: Cell, out: str | Path) -> dict | None:
-    folder = _cell_folder(out, cell)
+    folder = cell_folder(out, cell)
     run = _completed_run(folder)
     if run is None:
         return None
@@ -246,40 +71,100 @@ def _skipped(cell: Cell, out: str | Path) -> dict | None:
             "log": str(folder / run["log"]), "skipped": True, "seconds": 0.0}
 
 
-def run_cell(cell: Cell, exp: Experiment) -> dict:
-    """Run one cell in this process; never raises (a failure is a result)."""
+class _Worker:
+    """This process as a sweep's worker: set up on its first cell."""
+
+    parent: int | None = None      # the sweep's main process
+    sweep: str = ""                # the sweep its last cell belonged to
+    stopping: tuple[int, str] | None = None   # (signal, sweep): that sweep's cells are not run here
+
+
+def _stop_worker(signum: int) -> None:
+    if _Worker.stopping is None or _Worker.stopping[1] != _Worker.sweep:
+        _Worker.stopping = (signum, _Worker.sweep)
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker with its sweep: once the sweep's process is gone (even killed with -9),
+    stop the cell in flight as SIGTERM does (saved, log finished), then exit."""
+    while os.getppid() == parent:
+        time.sleep(0.2)
+    _stop_worker(signal.SIGTERM)
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(3.0)  # the cell in flight has this long to save
+    os._exit(128 + signal.SIGTERM)
+
+
+def _worker_setup(parent: int | None) -> None:
+    if parent is None or parent == os.getpid() or _Worker.parent == parent:
+        return
+    _Worker.parent = parent
+    signals.install()
+    signals.set_mode("note")  # between cells a signal only stops the worker's next cells
+    signals.add_listener(_stop_worker)
+    if os.getppid() == parent:  # a local worker (loky, multiprocessing): its life is the sweep's
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="selfid-parent-watch").start()
+
+
+def run_cell(cell: Cell, exp: Experiment, parent: int | None = None, sweep: str = "") -> dict:
+    """Run one cell in this process; never raises (a failure, an interruption is a result).
+
+    parent: the sweep's process, when this runs in one of its workers; sweep: which run of the
+    sweep this cell belongs to (a stop applies to the rest of its cells)."""
+    out = exp.out
+    folder = cell_folder(out, cell)
+    t0 = time.perf_counter()
+    base = {"cell": cell.info(), "session": str(folder)}
+    _worker_setup(parent)
+    _Worker.sweep = sweep
+    if _Worker.stopping is not None and _Worker.stopping[1] == sweep:
+        return {**base, "status": NOT_RUN, "reason": f"the sweep was stopped ({signals.name(_Worker.stopping[0])})",
+                "skipped": False, "seconds": 0.0}
+    done = _skipped(cell, out)
+    if done is not None:
+        return done
+    live = Session.last_run(folder)
+    if live is not None and live.get("status") == RunStatus.RUNNING:
+        return {**base, "status": "error", "reason": f"in use by a live process (pid {live.get('pid')}): another "
+                "sweep on this folder?", "skipped": False, "seconds": 0.0}
+    if folder.exists():
+        shutil.rmtree(folder)  # an incomplete cell (crashed or interrupted run): start it again
+    try:
+        with signals.mode("raise"):
+            plan = _plan(cell, exp)
+            oc = execute(plan)
+        return {**base, "status": oc.status, "metrics": oc.metrics, "log": str(oc.log),
+                "skipped": False, "seconds": time.perf_counter() - t0}
+    except (KeyboardInterrupt, signals.Terminated) as exc:  # stopped before its run began
+        _stop_worker(signals.signum_of(exc) or signal.SIGTERM)
+        return {**base, "status": RunStatus.INTERRUPTED, "reason": "stopped before it started", "skipped": False,
+                "seconds": time.perf_counter() - t0}
+    except Exception as exc:  # a broken cell must not stop the sweep
+        return {**base, "status": "error", "reason": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(limit=3), "skipped": False, "seconds": time.perf_counter() - t0}
+
+
+def _plan(cell: Cell, exp: Experiment):
+    """The RunPlan of a cell, its runs marked as the experiment's."""
     import dataclasses as dc
 
     from selfid_cli import app
 
-    out = exp.out
-    folder = _cell_folder(out, cell)
-    t0 = time.perf_counter()
-    base = {"cell": cell.info(), "session": str(folder)}
-    done = _skipped(cell, out)
-    if done is not None:
-        return done
-    if folder.exists():
-        shutil.rmtree(folder)  # an incomplete cell (crashed run): start it again
-    try:
-        cfg = _variant_config(exp, cell.variant, exp.config, condition=cell.condition)
-        cfg = dc.replace(cfg, algorithm=dc.replace(cfg.algorithm, mpc=dc.replace(cfg.algorithm.mpc, sigma=cell.sigma)))
-        cond = cell.condition
-        if cell.kind == "source":
-            oc = app.explore(str(folder), cell.object, cell.initial, cfg, seed=cell.seed, condition=cond)
-        elif cell.kind == "transfer":
-            assert cell.source is not None and cell.trajectory is not None
-            src = Path(out) / "sources" / cell.source
-            oc = app.transfer(str(src), str(folder), cell.object, cell.trajectory, cfg, seed=cell.seed, condition=cond)
-        else:
-            assert cell.trajectory is not None
-            oc = app.trace(cell.trajectory, str(folder), cell.object, cell.initial, cfg, seed=cell.seed, create=True,
-                           condition=cond)
-        return {**base, "status": oc.status, "metrics": oc.metrics, "log": str(oc.log),
-                "skipped": False, "seconds": time.perf_counter() - t0}
-    except Exception as exc:  # a broken cell must not stop the sweep
-        return {**base, "status": "error", "reason": f"{type(exc).__name__}: {exc}",
-                "traceback": traceback.format_exc(limit=3), "skipped": False, "seconds": time.perf_counter() - t0}
+    folder = str(cell_folder(exp.out, cell))
+    cfg = variant_config(exp, cell.variant, exp.config, condition=cell.condition)
+    cfg = dc.replace(cfg, algorithm=dc.replace(cfg.algorithm, mpc=dc.replace(cfg.algorithm.mpc, sigma=cell.sigma)))
+    cond = cell.condition
+    if cell.kind == "source":
+        plan = app.plan_explore(folder, cell.object, cell.initial, cfg, seed=cell.seed, condition=cond)
+    elif cell.kind == "transfer":
+        assert cell.source is not None and cell.trajectory is not None
+        src = Path(exp.out) / "sources" / cell.source
+        plan = app.plan_transfer(str(src), folder, cell.object, cell.trajectory, cfg, seed=cell.seed, condition=cond)
+    else:
+        assert cell.trajectory is not None
+        plan = app.plan_trace(cell.trajectory, folder, cell.object, cell.initial, cfg, seed=cell.seed, create=True,
+                              condition=cond)
+    return dc.replace(plan, info=dc.replace(plan.info, experiment=exp.name))
 
 
 @dataclasses.dataclass
@@ -288,9 +173,42 @@ class SweepResult:
     out: Path
     results: list
     seconds: float
+    stopped_by: int | None = None   # the signal that stopped the sweep
 
 
-def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task) -> list[dict]:
+def _local_children() -> list[int]:
+    """The processes whose parent is this one (Linux /proc; none elsewhere)."""
+    me, kids = os.getpid(), []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 1 and int(fields[1]) == me and fields[0] != "Z":
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+class _Stop:
+    """The sweep's main process on a signal: note it, and pass SIGTERM to the workers, which stop
+    their cells in flight cleanly and run no more; the results then come back as usual."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self.sweep = f"{os.getpid()}-{time.time_ns()}"
+
+    def __call__(self, signum: int) -> None:
+        if self.signum is not None:
+            return
+        self.signum = signum
+        _Worker.sweep = self.sweep
+        _stop_worker(signum)  # cells run in this process (n_jobs 1) stop too
+        for pid in _local_children():
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGTERM)
+
+
+def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task, stop: _Stop) -> list[dict]:
     results = []
     pending = []
     for c in todo:  # finished cells are skipped here, without starting a worker
@@ -302,22 +220,37 @@ def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task) -> list[di
             if bar is not None:
                 bar.advance(task)
     todo = pending
-    if not todo:
-        return results
+    if not todo or stop.signum is not None:
+        return results + [_not_run(c, exp, stop) for c in todo]
     settings = {"n_jobs": jobs} if exp.backend is None else {"n_jobs": jobs, "backend": exp.backend}
-    with parallel_config(**settings):
-        par = Parallel(return_as="generator_unordered")
-        for res in par(delayed(run_cell)(c, exp) for c in todo):
-            results.append(res)
-            if bar is not None:
-                bar.advance(task)
-    return results
+    seen: set[str] = set()
+    try:
+        with parallel_config(**settings):
+            par = Parallel(return_as="generator_unordered")
+            for res in par(delayed(run_cell)(c, exp, os.getpid(), stop.sweep) for c in todo):
+                results.append(res)
+                seen.add(res["cell"]["name"])
+                if bar is not None:
+                    bar.advance(task)
+    except Exception as exc:  # a worker died (killed from outside): what ran is on disk
+        if stop.signum is None:
+            raise UserError(f"the sweep lost a worker ({type(exc).__name__}: {exc}); run it again to resume") from None
+    return results + [_not_run(c, exp, stop) for c in todo if c.name not in seen]
+
+
+def _not_run(cell: Cell, exp: Experiment, stop: _Stop) -> dict:
+    folder = cell_folder(exp.out, cell)
+    run = Session.last_run(folder)  # a cell its worker stopped may have been recorded meanwhile
+    status = run.get("status") if run is not None else NOT_RUN
+    return {"cell": cell.info(), "session": str(folder), "status": status, "skipped": False, "seconds": 0.0,
+            "reason": f"the sweep was stopped ({signals.name(stop.signum) if stop.signum else 'a worker died'})"}
 
 
 def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: bool = True) -> SweepResult:
     exp, path = load_experiment(experiment)
     out = Path(exp.out)
-    out.mkdir(parents=True, exist_ok=True)
+    with writing(out, "cannot create the sweep's folder"):
+        out.mkdir(parents=True, exist_ok=True)
     sources, todo = cells(exp)
     n_jobs = jobs if jobs is not None else exp.n_jobs
     t0 = time.perf_counter()
@@ -336,9 +269,11 @@ def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: 
                        TimeRemainingColumn(), console=console)
         bar = ctx.__enter__()
         task = bar.add_task(exp.name, total=len(sources) + len(todo))
+    stop = _Stop()
     try:
-        results = _run_all(sources, exp, n_jobs, bar, task)
-        results += _run_all(todo, exp, n_jobs, bar, task)
+        with signals.mode("note, then raise"), signals.listen(stop):
+            results = _run_all(sources, exp, n_jobs, bar, task, stop)
+            results += _run_all(todo, exp, n_jobs, bar, task, stop)
     finally:
         if ctx is not None:
             ctx.__exit__(None, None, None)
@@ -346,8 +281,9 @@ def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: 
     order = {c.name: i for i, c in enumerate(sources + todo)}
     results.sort(key=lambda r: order.get(r["cell"]["name"], 0))
     atomic_write_json(out / "sweep.json", {"experiment": dataclasses.asdict(exp), "file": str(path),
-                                           "seconds": seconds, "n_jobs": n_jobs, "results": results})
-    return SweepResult(exp, out, results, seconds)
+                                           "seconds": seconds, "n_jobs": n_jobs, "results": results,
+                                           "stopped_by": signals.name(stop.signum) if stop.signum else None})
+    return SweepResult(exp, out, results, seconds, stop.signum)
 
 
 def summary_lines(res: SweepResult) -> list[str]:
@@ -357,6 +293,9 @@ def summary_lines(res: SweepResult) -> list[str]:
     lines = [f"{res.experiment.name}: {len(res.results)} cells ({len(ran)} run, {len(res.results) - len(ran)} already done) "
              f"in {res.seconds:.1f} s -> {res.out}"]
     lines.append("  " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if res.stopped_by is not None:
+        lines.append(f"  stopped by {signals.name(res.stopped_by)}: the cells in flight were saved as interrupted; "
+                     "run the sweep again to finish it")
     for r in res.results:
         if r["status"] == "error":
             lines.append(f"  error in {r['cell']['name']}: {r['reason']}")

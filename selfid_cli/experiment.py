@@ -1,0 +1,209 @@
+"""Experiment files: the grid of cells a sweep runs (the format is in selfid_cli/sweep.py).
+
+``load_experiment`` reads and checks a file whole -- variants, conditions, objects,
+trajectories, the run config it names -- so a mistake fails before anything runs; ``cells``
+lays the grid out as the sessions to run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from pathlib import Path
+from typing import Literal
+
+from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.errors import UserError
+from selfid_cli.resources import resolve
+from selfid_cli.typedyaml import build, load_yaml
+
+
+@params
+class GridSpec:
+    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
+    object: tuple[str, ...] = param(default=("orange_cube",), help="objects (names or paths)")
+    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories (names or paths)")
+    initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions", ge=2)
+    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale, action units", ge=0)
+    repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
+    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
+    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
+
+
+@params
+class TransferSpec:
+    source_object: str = param(default="orange_cube", help="object the source models are explored on")
+    source_initial: int = param(default=25, help="initial exploratory actions of the source sessions", ge=2)
+    objects: tuple[str, ...] = param(default=("pill_bottle",), help="target objects")
+    trajectory: tuple[str, ...] = param(default=("square",), help="trajectories traced on each target")
+    variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
+    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale", ge=0)
+    repeats: int = param(default=1, help="repeats (each with its own source session)", ge=1)
+    seed0: int = param(default=0, help="seed of the first repeat", ge=0)
+    condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
+
+
+@params
+class VariantSpec:
+    """A named variant for this experiment: a preset plus algorithm overrides (an ablation)."""
+
+    base: Literal["default", "paper"] = param(default="default", help="the preset it starts from")
+    algorithm: dict = param(default_factory=dict, help="overrides of AlgorithmParams, as in a config file")
+
+
+@params
+class Experiment:
+    name: str = param(help="experiment name")
+    out: str = param(help="output folder (relative to the current directory)")
+    description: str = param(default="", help="what the experiment shows")
+    n_jobs: int = param(default=2, help="parallel jobs (-1: all cores)")
+    backend: str | None = param(default=None, help="joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
+    config: str | None = param(default=None, help="a run config file applied to every cell (see docs/configuration.md)")
+    variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
+    conditions: dict[str, dict] = param(default_factory=dict, help="named overrides of the plant's (or the algorithm's) "
+                                        "settings, as in a config file, e.g. {no-friction: {sim: {effects: ...}}}")
+    grid: GridSpec | None = param(default=None, help="ordinary cells")
+    transfer: TransferSpec | None = param(default=None, help="transfer cells")
+
+    def __post_init__(self):
+        if self.grid is None and self.transfer is None:
+            raise ParamError("grid", "give a grid, a transfer block, or both")
+        if self.n_jobs == 0:
+            raise ParamError("n_jobs", "must not be 0")
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    """One session to run. kind: 'trace' (explore then trace), 'source' (explore only) or 'transfer'."""
+
+    kind: str
+    name: str
+    variant: str
+    object: str
+    trajectory: str | None
+    initial: int
+    sigma: float
+    repeat: int
+    seed: int
+    source: str | None = None
+    condition: str = ""
+
+    def info(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}".replace(".", "p")
+
+
+def _stem(name: str) -> str:
+    return Path(name).stem
+
+
+def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
+    path = resolve("experiments", name_or_path)
+    doc = load_yaml(path)
+    exp = build(Experiment, doc)
+    from selfid_cli.config import VARIANTS
+    for name in exp.variants:
+        if name in VARIANTS:
+            raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
+        variant_config(exp, name, None, doc)  # validates the overrides now
+    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
+        for v in (block.variant if block is not None else ()):
+            if v not in VARIANTS and v not in exp.variants:
+                raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
+                                                  f"defined here: {', '.join(exp.variants) or 'none'})")
+        for c in (block.condition if block is not None else ()):
+            if c and c not in exp.conditions:
+                raise doc.error((key, "condition"), f"unknown condition {c!r} (defined here: "
+                                                    f"{', '.join(exp.conditions) or 'none'})")
+    for c in exp.conditions:
+        variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
+    # check every object and trajectory now, so a typo fails before anything runs
+    from selfid_cli.app import check_trajectory
+    from selfid_cli.plants import registry
+    from selfid_cli.trajectory_file import load_trajectory
+    cfg = variant_config(exp, "default", exp.config, doc)
+    backend = registry.get(cfg.backend)
+    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
+        if block is None:
+            continue
+        objs = block.object if isinstance(block, GridSpec) else (block.source_object, *block.objects)
+        refs = []
+        for o in objs:
+            try:
+                refs.append(backend.check_object(cfg.plant, o))
+            except UserError as exc:
+                raise doc.error((key, "object" if key == "grid" else "objects"), str(exc)) from None
+        for t in block.trajectory:
+            try:
+                traj = load_trajectory(t)
+                for ref in refs:  # every cell's trajectory on every cell's object
+                    check_trajectory(traj, cfg, ref, force=False)
+            except UserError as exc:
+                raise doc.error((key, "trajectory"), str(exc)) from None
+    return exp, path
+
+
+def variant_config(exp: Experiment, variant: str, config: str | None, doc=None, condition: str = ""):
+    """The RunConfig of a cell: its variant (a preset, or a named variant's preset + overrides)
+    under its condition (overrides of the plant's settings)."""
+    import dataclasses as dc
+
+    from selfid_cli.config import apply_overlay, load_run_config
+    from selfid_cli.core.loop import AlgorithmParams
+    from selfid_cli.typedyaml import YamlDoc
+
+    spec = exp.variants.get(variant)
+    try:
+        cfg = load_run_config(config, spec.base if spec else variant)
+    except UserError as exc:  # the run config the experiment names: say where it is named
+        if doc is None or config is None:
+            raise
+        raise doc.error(("config",), str(exc)) from None
+    if spec is not None:
+        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
+        alg = build(AlgorithmParams, d, spec.algorithm, ("variants", variant, "algorithm"), base=cfg.algorithm)
+        cfg = dc.replace(cfg, algorithm=dc.replace(alg, variant=variant))
+    if condition:
+        d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
+        cfg = apply_overlay(cfg, d, exp.conditions[condition], ("conditions", condition))
+    return cfg
+
+
+def _cond(condition: str) -> str:
+    return f"{condition}-" if condition else ""
+
+
+def _axes(**axes: tuple) -> list[dict]:
+    """Every combination of the named axes, the last one varying fastest."""
+    return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
+
+
+def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
+    """(sources, cells): sources must finish before the transfer cells that use them."""
+    out, sources = [], []
+    g = exp.grid
+    if g is not None:
+        for c in _axes(condition=g.condition, variant=g.variant, object=g.object, trajectory=g.trajectory,
+                       initial=g.initial, sigma=g.sigma, repeat=tuple(range(g.repeats))):
+            name = (f"{_cond(c['condition'])}{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}"
+                    f"-n{c['initial']}-s{_fmt(c['sigma'])}-r{c['repeat']}")
+            out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
+    tr = exp.transfer
+    if tr is not None:
+        for c in _axes(condition=tr.condition, variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
+            src = (f"source-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}"
+                   f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
+            sources.append(Cell("source", src, object=tr.source_object, trajectory=None, initial=tr.source_initial,
+                                seed=tr.seed0 + c["repeat"], **c))
+            for t in _axes(object=tr.objects, trajectory=tr.trajectory):
+                name = (f"transfer-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
+                        f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
+                out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
+    return sources, out
+
+
+def cell_folder(out: str | Path, cell: Cell) -> Path:
+    return Path(out) / ("sources" if cell.kind == "source" else "cells") / cell.name
