@@ -73,13 +73,15 @@ def test_report_makes_every_figure_and_the_tables_from_logs(swept, tmp_path, cli
     data = logs[1].read_bytes()
     (crashed / "001-trace.mcap").write_bytes(data[: len(data) * 2 // 3])
     out = tmp_path / "rep"
-    code, text, err = cli("report", str(d / "out"), str(tmp_path / "crashed"), "--out", str(out))
+    # the cut copy stands for its run (the full log of it is left out: the same run counts once)
+    code, text, err = cli("report", *[str(p) for p in logs if p != logs[1]], str(tmp_path / "crashed"),
+                          "--out", str(out))
     assert code == 0, err
     for name in ("overlays_default", "overlays_default_transfer", "initial_actions", "sigma", "transfer_default"):
         for ext in ("png", "pdf"):
             assert (out / f"{name}.{ext}").stat().st_size > 1000, name
     rows = (out / "runs.csv").read_text().splitlines()
-    assert len(rows) == 1 + len(logs) + 1
+    assert len(rows) == 1 + len(logs)
     assert any(",incomplete," in r or ",False," in r for r in rows[1:])  # the cut log is there, marked
     table = (out / "summary.md").read_text()
     assert "| default | trace | 6 |" in table and "| default | transfer | 0 |" in table
@@ -99,9 +101,16 @@ def varied(swept):
     below cannot pass on zeros alone."""
     d, _ = swept
     runs = load_runs([str(d / "out")])
-    out = [dataclasses.replace(r, phases=r.phases + [Phase.ADAPT] * i) for i, r in enumerate(runs)]
-    out += [dataclasses.replace(r, variant="paper", phases=r.phases + [Phase.ADAPT] * (2 * i + 1),
-                                status=RunStatus.STEP_BUDGET if i < 2 else r.status) for i, r in enumerate(runs)]
+
+    def adapted(r, n, **kw):  # n adapting actions more, each leaving the POM where it was
+        def more(z):
+            return None if z is None else np.vstack([z, np.repeat(z[-1:], n, axis=0)])
+        return dataclasses.replace(r, phases=r.phases + [Phase.ADAPT] * n, z=more(r.z), z_true=more(r.z_true),
+                                   U=np.vstack([r.U, np.zeros((n, r.U.shape[1]))]), **kw)
+
+    out = [adapted(r, i) for i, r in enumerate(runs)]
+    out += [adapted(r, 2 * i + 1, variant="paper", status=RunStatus.STEP_BUDGET if i < 2 else r.status)
+            for i, r in enumerate(runs)]
     return out
 
 
@@ -137,8 +146,10 @@ def test_initial_actions_figure_plots_the_summary_of_each_level(varied, tmp_path
         assert len(cell) == 2
         assert len(s.errors[i]) == sum(row["finished"] for row in cell)
         assert _plotted(s.error_means[i]) == _pooled(cell, "error_mean_mm", "finished")
-        assert len(s.adapt[i]) == sum(row["runs"] for row in cell)
-        assert np.mean(s.adapt[i]) == _pooled(cell, "adapt_mean", "runs")
+        assert len(s.adapt[i]) == sum(row["finished"] for row in cell)  # boxes: finished traces
+        assert len(s.adapt_unfinished[i]) == sum(row["runs"] - row["finished"] for row in cell)
+        assert _plotted(np.mean(s.adapt[i]) if s.adapt[i] else np.nan) == _pooled(cell, "adapt_mean_finished", "finished")
+        assert np.mean(s.adapt[i] + s.adapt_unfinished[i]) == _pooled(cell, "adapt_mean", "runs")
     assert [p.name for p in fig.paths] == ["initial_actions.png", "initial_actions.pdf"]
     assert all(p.stat().st_size > 1000 for p in fig.paths)
 
@@ -149,7 +160,8 @@ def test_sigma_figure_bars_are_the_summary_adapting_means(varied, tmp_path):
     assert fig.levels == [0.05, 0.1] and sorted(fig.series) == ["default", "paper"]
     for s, i, cell in _cells(fig, rows, "sigma"):
         assert len(cell) == 2 and cell[0]["adapt_mean"] != cell[1]["adapt_mean"]
-        assert s.adapt_mean[i] == _pooled(cell, "adapt_mean", "runs")
+        assert _plotted(s.adapt_mean[i]) == _pooled(cell, "adapt_mean_finished", "finished")  # bars: finished
+        assert s.finished[i] == sum(row["finished"] for row in cell) and s.runs[i] == sum(row["runs"] for row in cell)
         assert _plotted(s.error_mean[i]) == _pooled(cell, "error_mean_mm", "finished")
         assert s.share_finished[i] == sum(row["finished"] for row in cell) / sum(row["runs"] for row in cell)
     assert [p.name for p in fig.paths] == ["sigma.png", "sigma.pdf"]

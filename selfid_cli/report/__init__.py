@@ -3,7 +3,9 @@
 Every number comes from the logs (see selfid_cli.mcaplog): what a run was (/run), every control
 with its phase (/control), every POM observation (/observation), the reference and error at each
 MPC step (/reference) and the events. A log of a crashed run (no /summary, a torn tail) is still
-read up to its last complete step and reported, marked "incomplete".
+read up to its last complete step and reported, marked "incomplete"; a damaged one, or a file
+that is no log, is named and refused unless skipped, a run found twice counts once, and runs of
+different experiments are not pooled unless asked (report/inputs.py).
 
 Figures (PNG and PDF), in the style of the paper:
   overlays_<variant>.png     reference (green), executed path (blue), keypoints (red), exploratory
@@ -20,24 +22,32 @@ module per figure, listed in figures.FIGURES).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from selfid_cli.errors import UserError
 from selfid_cli.report.figures import FIGURES
+from selfid_cli.report.inputs import BadLogs, collect
 from selfid_cli.report.runs import load_run, load_runs
 from selfid_cli.report.tables import summary_rows, write_tables
 
-__all__ = ["load_run", "load_runs", "report", "summary_rows"]
+__all__ = ["BadLogs", "load_run", "load_runs", "report", "summary_rows"]
 
 
-def report(inputs: list[str], out_dir: str) -> list[Path]:
-    """Read every log in ``inputs``, write the tables and figures into ``out_dir``; the files written."""
-    runs = load_runs(inputs)
+@dataclasses.dataclass
+class Report:
+    written: list[Path]
+    notes: list[str]   # a line for each file skipped or counted once
+
+
+def report(inputs: list[str], out_dir: str, skip_bad: bool = False, pool: bool = False) -> Report:
+    """Read every log in ``inputs``, write the tables and figures into ``out_dir``."""
+    got = collect(inputs, skip_bad=skip_bad, pool=pool)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise UserError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    written = write_tables(runs, out)
+    written = write_tables(got.runs, out)
     for figure in FIGURES:
-        written += figure(runs, out).paths
-    return written
+        written += figure(got.runs, out).paths
+    return Report(written, got.notes)

@@ -1,20 +1,22 @@
 """Reading runs from MCAP logs: each log reduced to a Run, what the tables and figures need.
 
 What a run was (command, variant, seed, object, trajectory, initial actions, sigma, transfer
-source) comes from its typed record, ``RunInfo``, in the first /run message; what it did comes
-from /control, /observation, /reference, the events and /summary.
+source, experiment) comes from its typed record, ``RunInfo``, in the first /run message; what it
+did comes from /control, /observation, /reference, the events and /summary. Which files are
+read, and which are refused, skipped or counted once: report/inputs.py.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from selfid_cli.core.records import EventKind, Phase, RunStatus
-from selfid_cli.errors import UserError
-from selfid_cli.mcaplog import read_log
+from selfid_cli.logread import LogScan, scan_log
+from selfid_cli.report.metrics import StepErrors, step_errors
 from selfid_cli.runinfo import RunInfo
 
 # Report labels beside the RunStatus values, for logs that do not say how the run ended.
@@ -22,7 +24,7 @@ INCOMPLETE = "incomplete"   # no summary and no failure event: the log was cut s
 UNKNOWN = "unknown"         # a summary without a status
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(eq=False)
 class Run:
     """One log, reduced to what the figures and tables need."""
 
@@ -42,10 +44,15 @@ class Run:
     z: np.ndarray                     # (n+1, 2) measured POM after each action (row 0 = start)
     phases: list[str]                 # Phase of action i (z[i] -> z[i+1])
     U: np.ndarray                     # (n, C) requested controls
-    errors: np.ndarray                # per MPC step, mm
+    errors: np.ndarray                # per MPC step, mm (Eq. 7, as logged)
     errors_true: np.ndarray
     reached: int
     total: int
+    z_true: np.ndarray | None = None  # (n+1, 2) true POM (nan where unknown), None without any
+    step_keypoint: dict = dataclasses.field(default_factory=dict)  # MPC action index -> keypoint tracked
+    info: RunInfo | None = None
+    experiment: str = ""              # the sweep the run is a cell of ('' none)
+    identity: tuple = ()              # what makes two files the same run
 
     @property
     def explore_actions(self) -> int:
@@ -58,6 +65,12 @@ class Run:
     @property
     def mpc_steps(self) -> int:
         return self.phases.count(Phase.MPC)
+
+    @property
+    def model_initial(self) -> int:
+        """Initial exploratory actions behind the model the trace used (Fig. 9's level): made in
+        this run, or, tracing a session's model, in its earlier runs."""
+        return (self.info.model_initial if self.info is not None else 0) or self.initial
 
     @property
     def reversal_rate(self) -> float | None:
@@ -73,6 +86,19 @@ class Run:
     def finished(self) -> bool:
         return self.status == RunStatus.FINISHED
 
+    @functools.cached_property
+    def steps(self) -> StepErrors:
+        """Errors at every action of the trace, adapting ones too (report/metrics.py)."""
+        info = self.info
+        return step_errors(self.keypoints, self.start, self.z, self.z_true, self.phases, self.step_keypoint,
+                           info.alpha if info else None, info.waypoint_spacing if info else None, self.reached)
+
+    @property
+    def finished_true(self) -> bool | None:
+        """Finished, and the true POM too came within alpha of every keypoint (None: unknown)."""
+        s = self.steps
+        return None if s.true_reached is None else (self.finished and s.true_reached == s.total)
+
     def error_mean(self, true: bool = False) -> float | None:
         e = self.errors_true if true else self.errors
         e = e[np.isfinite(e)]
@@ -83,23 +109,35 @@ class Run:
         e = e[np.isfinite(e)]
         return float(e.max()) if len(e) else None
 
+    def error_all(self, true: bool = False, stat=np.mean) -> float | None:
+        """The error over every action of the trace (MPC and adapting), mean (or ``stat``)."""
+        e = self.steps.errors_true if true else self.steps.errors
+        e = e[np.isfinite(e)]
+        return float(stat(e)) if len(e) else None
+
 
 def run_info(run_msg: dict) -> RunInfo:
     """What the run was, from the first /run message of its log."""
     info = RunInfo.from_dict(run_msg.get("info", {}))
-    if info.sigma is None:
+    if info.sigma is None or info.waypoint_spacing is None:
         return legacy_run_info(run_msg, info)
     return info
 
 
 def legacy_run_info(run_msg: dict, info: RunInfo) -> RunInfo:
-    """A log written before /run's info was a whole RunInfo: it lacks command, variant, seed and
-    sigma there. The first three are the /run message's own fields; sigma is read from the
-    configuration snapshot the log carries."""
+    """A log written before /run's info was a whole RunInfo: it may lack command, variant, seed,
+    sigma, alpha and the waypoint spacing there. The first three are the /run message's own
+    fields; the rest are read from the configuration snapshot the log carries."""
     cfg = run_msg.get("info", {}).get("config", {})
-    sigma = cfg.get("algorithm", {}).get("mpc", {}).get("sigma")
+    alg = cfg.get("algorithm", {}) if isinstance(cfg, dict) else {}
+    loop = alg.get("loop", {})
+    if info.sigma is not None:
+        return dataclasses.replace(info, alpha=info.alpha or loop.get("alpha"), gamma=info.gamma or loop.get("gamma"),
+                                   waypoint_spacing=loop.get("waypoint_spacing"))
     return dataclasses.replace(info, command=run_msg.get("command", "?"), variant=run_msg.get("variant", "?"),
-                               seed=run_msg.get("seed", 0), sigma=sigma)
+                               seed=run_msg.get("seed", 0), sigma=alg.get("mpc", {}).get("sigma"),
+                               alpha=loop.get("alpha"), gamma=loop.get("gamma"),
+                               waypoint_spacing=loop.get("waypoint_spacing"))
 
 
 def _status(summary: list, events: list) -> str:
@@ -109,24 +147,26 @@ def _status(summary: list, events: list) -> str:
     return failed["data"].get("status", RunStatus.FAILED) if failed else INCOMPLETE
 
 
-def load_run(path: Path) -> Run | None:
-    """A Run from one log; None if the file holds no run at all."""
-    try:
-        data = read_log(path)
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read: {exc}") from None
+def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
+    """A Run from one log; None if the file holds no run at all. A damaged file: LogError."""
+    scan = scan if scan is not None else scan_log(path)
+    data = scan.by_topic()
     if not data.get("run"):
         return None
     info = run_info(data["run"][0])
     controls = data.get("control", [])
     obs = data.get("observation", [])
     z = np.array([o["z_mm"][:2] for o in obs]) if obs else np.zeros((0, 2))
+    truth = [o.get("z_true_mm") for o in obs]
+    z_true = np.array([t[:2] if t is not None else [np.nan, np.nan] for t in truth]) \
+        if any(t is not None for t in truth) else None
     # a torn log can end between a control and its observation: keep whole steps only
     phases = [c["phase"] for c in controls][: max(len(obs) - 1, 0)]
     U = np.array([c["u"] for c in controls][: len(phases)]) if phases else np.zeros((0, 2))
     refs = data.get("reference", [])
     errors = np.array([r["error_mm"] for r in refs], dtype=float)
     errors_true = np.array([np.nan if r.get("error_true_mm") is None else r["error_true_mm"] for r in refs], dtype=float)
+    step_keypoint = {int(r["t"]) - 1: int(r["keypoint_index"]) for r in refs}
     events = data.get("event", [])
     started = next((e for e in events if e["kind"] == EventKind.TRACE_STARTED), None)
     keypoints = np.array(started["data"]["keypoints"])[:, :2] if started else None
@@ -135,34 +175,18 @@ def load_run(path: Path) -> Run | None:
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
     variant = f"{info.variant}@{info.condition}" if info.condition else info.variant
+    first_ns = scan.messages[0][1] if scan.messages else 0
     return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
                keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,
-               reached=reached, total=0 if keypoints is None else len(keypoints))
-
-
-def find_logs(inputs: list[str]) -> list[Path]:
-    """Every .mcap log named or under a named folder, each once, sorted."""
-    paths: list[Path] = []
-    for item in inputs:
-        p = Path(item)
-        if p.is_file():
-            if p.suffix != ".mcap":
-                raise UserError(f"{p}: not an MCAP log (expected a .mcap file, a session or a sweep folder)")
-            paths.append(p)
-        elif p.is_dir():
-            found = sorted(p.rglob("*.mcap"))
-            if not found:
-                raise UserError(f"{p}: no MCAP logs in this folder")
-            paths.extend(found)
-        else:
-            raise UserError(f"{p}: no such file or folder")
-    return sorted(dict.fromkeys(paths))
+               reached=reached, total=0 if keypoints is None else len(keypoints), z_true=z_true,
+               step_keypoint=step_keypoint, info=info, experiment=info.experiment,
+               identity=(info.session, info.run, info.command, first_ns))
 
 
 def load_runs(inputs: list[str]) -> list[Run]:
-    runs = [r for r in (load_run(p) for p in find_logs(inputs)) if r is not None]
-    if not runs:
-        raise UserError("no runs in the given logs")
-    return runs
+    """The runs of every log in ``inputs``, each once; any unreadable log: UserError (see
+    report.inputs.collect for skipping them)."""
+    from selfid_cli.report.inputs import collect
+    return collect(inputs).runs

@@ -51,8 +51,20 @@ def variant_colors(variants: list[str]) -> dict[str, tuple]:
     return {v: VARIANT_PALETTE[i % len(VARIANT_PALETTE)] for i, v in enumerate(variants)}
 
 
-def boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None) -> None:
-    """One box per group at its position; an empty group keeps its place, drawn as nothing."""
+def count_labels(ax, positions, counts, color="0.3", prefix="n=") -> None:
+    """'n=k' above each position, at the top of the axes (how many traces a box or bar holds)."""
+    import matplotlib.transforms as mtransforms
+    trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
+    for x, n in zip(positions, counts):
+        ax.text(x, 1.0, f"{prefix}{n}", transform=trans, ha="center", va="bottom", fontsize=5.5, color=color,
+                clip_on=False)
+
+
+def boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None, counts: bool = True) -> None:
+    """One box per group at its position, with its n above; an empty group keeps its place,
+    drawn as nothing but its n=0."""
+    if counts:
+        count_labels(ax, positions, [len(g) for g in groups], color=color)
     if not any(len(g) for g in groups):
         return
     data = [g if len(g) else [np.nan] for g in groups]
@@ -80,14 +92,22 @@ class LevelPanels:
         return [r for r in self.runs if r.variant == variant and self.level(r) == level]
 
 
-def level_panels(runs: list[Run], level: Callable[[Run], Any]) -> LevelPanels | None:
-    """The traces that have a level (``level(run)`` not None), on a new 1x2 figure; None when they
-    span fewer than two levels, as there is nothing to compare."""
+def level_panels(runs: list[Run], level: Callable[[Run], Any], panels: int = 2) -> LevelPanels | None:
+    """The traces that have a level (``level(run)`` not None), on a new 1 x ``panels`` figure;
+    None when they span fewer than two levels, as there is nothing to compare."""
     rs = [r for r in runs if r.command == "trace" and r.keypoints is not None and level(r) is not None]
     levels = sorted({level(r) for r in rs})
     if len(levels) < 2:
         return None
     variants = sorted({r.variant for r in rs})
     plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
+    fig, axes = plt.subplots(1, panels, figsize=(3.5 * panels, 3.0))
     return LevelPanels(rs, level, levels, variants, variant_colors(variants), fig, tuple(axes))
+
+
+def unfinished_marks(ax, groups: list[list[float]], positions, color, label=None) -> None:
+    """The values of the traces that did not finish, as x marks beside the boxes of those that did."""
+    xs = [x for x, g in zip(positions, groups) for _ in g]
+    ys = [v for g in groups for v in g]
+    if xs:
+        ax.plot(xs, ys, "x", color=color, ms=3.5, mew=0.8, alpha=0.8, label=label, linestyle="none")

@@ -33,6 +33,7 @@ class OverlayGrid:
     variant: str
     kind: str                                 # "trace" or "transfer"
     cells: dict[tuple[str, str], Overlay]     # (object, trajectory) -> its panel
+    counts: dict[tuple[str, str], int] = dataclasses.field(default_factory=dict)  # traces behind each panel
 
 
 @dataclasses.dataclass
@@ -64,11 +65,11 @@ def draw_overlay(ax, o: Overlay) -> None:
     if len(o.adapting):
         ax.plot(o.adapting[:, 0], o.adapting[:, 1], "^", color="magenta", ms=3.5, label="adapting", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
-    status = "" if r.finished else f"  [{r.status.upper()}{'' if r.complete else ', incomplete log'}]"
     e = r.error_mean()
-    ax.set_title(f"{r.object} / {r.trajectory}{status}\nerror {e:.2f} mm, {r.adapt_actions} adapting"
-                 if e is not None else f"{r.object} / {r.trajectory}{status}",
-                 color="black" if r.finished else "crimson")
+    what = f"error {e:.2f} mm, {r.adapt_actions} adapting" if e is not None else f"{r.adapt_actions} adapting"
+    if not r.finished:  # on its own line, so it stays within the panel
+        what = f"{r.status.replace('_', ' ')}{'' if r.complete else ', log cut short'}: {r.reached}/{r.total}\n{what}"
+    ax.set_title(f"{r.object} / {r.trajectory}\n{what}", fontsize=6, color="black" if r.finished else "crimson")
     ax.tick_params(labelsize=6)
 
 
@@ -78,17 +79,20 @@ def _trajectory_key(t: str | None) -> int:
 
 def _grids(runs: list[Run]) -> list[OverlayGrid]:
     by_variant: dict[str, dict] = defaultdict(dict)
+    counts: dict[str, dict] = defaultdict(lambda: defaultdict(int))
     traced = [r for r in runs if r.keypoints is not None]
-    for r in sorted(traced, key=lambda r: (r.seed, r.initial != 20, r.initial, str(r.path))):
+    for r in sorted(traced, key=lambda r: (r.seed, r.model_initial != 20, r.model_initial, str(r.path))):
         key = (r.object, r.trajectory, "transfer" if r.command == "transfer" else "trace")
         by_variant[r.variant].setdefault(key, r)   # one run per cell: the lowest seed, 20 actions first
+        counts[r.variant][key] += 1
     grids = []
     for variant, cells in sorted(by_variant.items()):
         for kind in ("trace", "transfer"):
             sel = {(k[0], k[1]): overlay(r) for k, r in cells.items() if k[2] == kind}
             if sel:
+                n = {(k[0], k[1]): c for k, c in counts[variant].items() if k[2] == kind}
                 grids.append(OverlayGrid(f"overlays_{variant}" + ("_transfer" if kind == "transfer" else ""),
-                                         variant, kind, sel))
+                                         variant, kind, sel, n))
     return grids
 
 
@@ -111,7 +115,10 @@ def _draw_grid(plt, grid: OverlayGrid, trajs: list, out: Path) -> list[Path]:
                 lab.append(ll)
     fig.legend(h, lab, loc="lower center", ncol=len(lab), frameon=False, bbox_to_anchor=(0.5, -0.01))
     what = "Model transfer" if grid.kind == "transfer" else "Trajectory tracing"
-    fig.suptitle(f"{what} - variant {grid.variant} (POM, mm)", y=1.0)
+    n = sorted(set(grid.counts.values())) or [1]
+    of = f"{n[0]}" if len(n) == 1 else f"{n[0]}-{n[-1]}"
+    fig.suptitle(f"{what} - variant {grid.variant} (POM, mm): one trace per panel (the lowest seed) of n = {of}",
+                 y=1.0, fontsize=7)
     fig.tight_layout(rect=(0, 0.03, 1, 0.98))
     return save(fig, out, grid.name, tight=False)
 

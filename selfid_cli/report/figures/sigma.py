@@ -1,5 +1,11 @@
 """Fig. 10: adapting actions against the MPC optimization scale sigma, per variant, beside the
-paper's hardware numbers, and the error and share of finished traces at each sigma; sigma.png."""
+paper's hardware numbers, then the error and the share of finished traces at each sigma, each
+on its own axes; sigma.png.
+
+The bars are over the finished traces (n above each; a bar of height 0 is drawn as a mark on the
+axis, so that it shows); the traces that did not finish are drawn apart, as x marks at their
+mean.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from selfid_cli.report.runs import Run
-from selfid_cli.report.style import level_panels, save
+from selfid_cli.report.style import count_labels, level_panels, save
 
 PAPER_ADAPT = {0.02: 12.0, 0.03: 3.0, 0.05: 1.5, 0.1: 3.75, 0.2: 3.0, 0.3: 0.75}  # mean adapting actions
 
@@ -18,10 +24,13 @@ PAPER_ADAPT = {0.02: 12.0, 0.03: 3.0, 0.05: 1.5, 0.1: 3.75, 0.2: 3.0, 0.3: 0.75}
 class SigmaSeries:
     """One variant, one entry per sigma."""
 
-    adapt_mean: list[float]       # the bar heights (nan where no trace)
+    adapt_mean: list[float]       # the bar heights: mean adapting actions of the finished traces (nan: none)
     adapt_sem: list[float]        # their error bars, the standard error of the mean (0 below two traces)
+    finished: list[int]           # the n of each bar
+    adapt_mean_unfinished: list[float]   # the x marks: mean adapting actions of the other traces (nan: none)
     error_mean: list[float]       # mean error of the finished traces (nan where none finished)
     share_finished: list[float]
+    runs: list[int]
 
 
 @dataclasses.dataclass
@@ -31,38 +40,54 @@ class SigmaFigure:
     series: dict[str, SigmaSeries]
 
 
+def _mean(v: list) -> float:
+    return float(np.mean(v)) if v else np.nan
+
+
 def _series(cells: list[list[Run]]) -> SigmaSeries:
-    adapt = [[r.adapt_actions for r in c] for c in cells]
+    done = [[r.adapt_actions for r in c if r.finished] for c in cells]
     errs = [[r.error_mean() for r in c if r.finished and r.error_mean() is not None] for c in cells]
-    return SigmaSeries(adapt_mean=[np.mean(a) if a else np.nan for a in adapt],
-                       adapt_sem=[np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0 for a in adapt],
-                       error_mean=[np.mean(e) if e else np.nan for e in errs],
-                       share_finished=[sum(r.finished for r in c) / max(1, len(c)) for c in cells])
+    return SigmaSeries(adapt_mean=[_mean(a) for a in done],
+                       adapt_sem=[np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0 for a in done],
+                       finished=[len(a) for a in done],
+                       adapt_mean_unfinished=[_mean([r.adapt_actions for r in c if not r.finished]) for c in cells],
+                       error_mean=[_mean(e) for e in errs],
+                       share_finished=[sum(r.finished for r in c) / max(1, len(c)) for c in cells],
+                       runs=[len(c) for c in cells])
 
 
 def fig_sigma(runs: list[Run], out: Path) -> SigmaFigure:
-    panels = level_panels(runs, lambda r: r.sigma)
+    panels = level_panels(runs, lambda r: r.sigma, panels=3)
     if panels is None:
         return SigmaFigure([], [], {})
     levels, variants, colors = panels.levels, panels.variants, panels.colors
     series = {v: _series([panels.cell(v, s) for s in levels]) for v in variants}
-    a1, a2 = panels.axes
+    a1, a2, a3 = panels.axes
     x = np.arange(len(levels))
     width = 0.8 / len(variants)
     for i, v in enumerate(variants):
         s = series[v]
         pos = x - 0.4 + width * (i + 0.5)
-        a1.bar(pos, s.adapt_mean, width=width * 0.9, color=colors[v], alpha=0.8, label=f"{v} (sim)")
+        a1.bar(pos, s.adapt_mean, width=width * 0.9, color=colors[v], alpha=0.8, label=f"{v} (sim), finished")
+        a1.plot(pos, s.adapt_mean, "_", color=colors[v], ms=10, mew=2)  # a bar of height 0 still shows
         a1.errorbar(pos, s.adapt_mean, yerr=s.adapt_sem, fmt="none", ecolor="black", capsize=2, lw=0.8)
-        a2.plot(x, s.error_mean, "o-", color=colors[v], ms=3, label=f"{v}: mean error")
-        a2.plot(x, s.share_finished, "^:", color=colors[v], ms=3, label=f"{v}: share finished")
+        if not np.all(np.isnan(s.adapt_mean_unfinished)):
+            a1.plot(pos, s.adapt_mean_unfinished, "x", color=colors[v], ms=4, label=f"{v}: not finished (mean)")
+        count_labels(a1, pos, s.finished, color=colors[v])
+        a2.plot(x, s.error_mean, "o-", color=colors[v], ms=3, label=v)
+        a3.plot(x, 100 * np.asarray(s.share_finished), "^:", color=colors[v], ms=3, label=v)
+        count_labels(a3, x + 0.12 * (i - (len(variants) - 1) / 2), [f"{f}/{n}" for f, n in zip(s.finished, s.runs)],
+                     color=colors[v], prefix="")
     a1.plot(x, [PAPER_ADAPT.get(s, np.nan) for s in levels], "s:", color="black", ms=3, label="paper (hardware)")
-    for ax in (a1, a2):
+    for ax in (a1, a2, a3):
         ax.set_xticks(x, [f"{s:g}" for s in levels])
         ax.set_xlabel("MPC optimization scale (σ)")
         ax.legend(frameon=False, loc="best")
     a1.set_ylabel("# of adapting actions (mean ± s.e.)")
-    a2.set_ylabel("mm  /  share")
-    a1.set_title("Adapting actions")
-    a2.set_title("Error and completion")
+    a2.set_ylabel("mean error, Eq. 7 (mm)")
+    a3.set_ylabel("traces finished (%)")
+    a3.set_ylim(0, 105)
+    a1.set_title("Adapting actions (finished traces)", pad=10)
+    a2.set_title("Error (finished traces)", pad=10)
+    a3.set_title("Completion (finished / all)", pad=10)
     return SigmaFigure(save(panels.fig, out, "sigma"), levels, series)
