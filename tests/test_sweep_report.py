@@ -97,8 +97,8 @@ def test_fresh_logs_carry_sigma_in_their_run_info(swept):
 @pytest.fixture(scope="module")
 def varied(swept):
     """The swept runs, and a copy of them as a second variant, with adapting actions added (the
-    tiny sweep adapts none) and two traces of the copy not finished, so that the figure checks
-    below cannot pass on zeros alone."""
+    tiny sweep adapts none) and two traces of the copy, at different levels, not finished, so that
+    the figure checks below cannot pass on zeros alone."""
     d, _ = swept
     runs = load_runs([str(d / "out")])
 
@@ -109,7 +109,7 @@ def varied(swept):
                                    U=np.vstack([r.U, np.zeros((n, r.U.shape[1]))]), **kw)
 
     out = [adapted(r, i) for i, r in enumerate(runs)]
-    out += [adapted(r, 2 * i + 1, variant="paper", status=RunStatus.STEP_BUDGET if i < 2 else r.status)
+    out += [adapted(r, 2 * i + 1, variant="paper", status=RunStatus.STEP_BUDGET if i in (1, 2) else r.status)
             for i, r in enumerate(runs)]
     return out
 
