@@ -6,6 +6,14 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def one_blas_thread():
+    """As every selfid command does (cli.main): small matrices lose to BLAS threads."""
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1):
+        yield
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(1234)

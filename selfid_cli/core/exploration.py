@@ -56,3 +56,25 @@ def density_control(U: np.ndarray, dZ: np.ndarray) -> tuple[np.ndarray, int, int
     dist[p] = np.inf
     p2 = int(np.argmin(dist))
     return (U[p] + U[p2]) / 2.0, p, p2
+
+
+def spread_controls(rng: np.random.Generator, n: int, l: float, C: int) -> np.ndarray:
+    """n controls in mirrored pairs (u, -u) whose directions are evenly spread over the half
+    circle (C = 2: pair k at angle phase + k * 180 / ceil(n / 2) degrees, the phase random), each of a
+    random length in [l / 2, l] and within [-l, l]^C: even 4 actions span the control plane,
+    which i.i.d. draws often do not (two nearly parallel pairs). Other C: random directions. (n, C)."""
+    if n < 0:
+        raise ValueError("n must be >= 0")
+    pairs = (n + 1) // 2
+    if C == 2:
+        ang = rng.uniform(0.0, np.pi) + np.pi * np.arange(pairs) / max(pairs, 1)
+        d = np.c_[np.cos(ang), np.sin(ang)]
+    else:
+        d = rng.normal(size=(pairs, C))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+    r = rng.uniform(0.5 * l, l, size=(pairs, 1))
+    half = d * r / np.maximum(np.abs(d).max(axis=1, keepdims=True), 1.0)  # inside the box
+    out = np.empty((n, C))
+    out[0::2] = half[: len(out[0::2])]
+    out[1::2] = -half[: len(out[1::2])]
+    return out

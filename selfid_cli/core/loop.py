@@ -13,9 +13,11 @@ from typing import Literal
 
 import numpy as np
 
-from selfid_cli.core.exploration import density_control, random_controls
+from selfid_cli.core.controllers import ControllerParams, make_controller
+from selfid_cli.core.exploration import density_control, random_controls, spread_controls
 from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
-from selfid_cli.core.mpc import MPCParams, mpc_step
+from selfid_cli.core.mpc import MPCParams
+from selfid_cli.core.online import LearningParams, OnlineLearner
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.core.plant import GraspLost, Observation, Plant, PlantFault
 from selfid_cli.core.records import (
@@ -41,8 +43,12 @@ class ExplorationParams:
     density_fraction: float = param(
         default=0.25, help="share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
     mirrored: bool = param(default=True, help="random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
-    adapt: Literal["density", "random"] = param(
-        default="density", help="how adapting actions are chosen: 'density' (Eq. 5, the paper) or 'random' (like the initial random actions)")
+    design: Literal["random", "spread"] = param(
+        default="random", help="the random initial actions: 'random' (uniform, the paper) or 'spread' (mirrored pairs whose "
+                               "directions are evenly spread: few actions span the control plane)")
+    adapt: Literal["density", "random", "spread"] = param(
+        default="density", help="how adapting actions are chosen: 'density' (Eq. 5, the paper), 'random' (like the initial "
+                                "random actions) or 'spread' (mirrored pairs spread in direction: they cannot repeat or ratchet)")
 
 
 @params
@@ -66,6 +72,8 @@ class AlgorithmParams:
     model: ModelParams = param(default_factory=ModelParams, help="GP models")
     mpc: MPCParams = param(default_factory=MPCParams, help="MPC (Alg. 3)")
     loop: LoopParams = param(default_factory=LoopParams, help="control loop (Alg. 1)")
+    controller: ControllerParams = param(default_factory=ControllerParams, help="what chooses the controls (mpc: Alg. 3)")
+    learning: LearningParams = param(default_factory=LearningParams, help="learning from executed steps (off: the paper)")
 
 
 def split_initial(n: int, fraction: float) -> tuple[int, int]:
@@ -103,6 +111,9 @@ class RunState:
     time_mpc: float = 0.0
     time_fit: float = 0.0
     time_plant: float = 0.0
+    online_points: int = 0
+    forgotten: int = 0
+    reoptimized: int = 0
 
     def summary(self) -> dict:
         def stats(v):
@@ -117,6 +128,7 @@ class RunState:
             "explore_actions": self.explore_actions, "adapt_actions": self.adapt_actions,
             "mpc_steps": self.mpc_steps, "updates": self.updates, "fits": self.fits, "actions": self.t,
             "time_mpc_s": self.time_mpc, "time_fit_s": self.time_fit, "time_plant_s": self.time_plant,
+            "online_points": self.online_points, "forgotten": self.forgotten, "reoptimized": self.reoptimized,
         }
 
 
@@ -138,6 +150,15 @@ class Runner:
         self.dataset = dataset.copy() if dataset is not None else Dataset.empty(plant.control_dim)
         self.model = model
         self.state = RunState()
+        self.controller = make_controller(params.controller, params.mpc, params.exploration.l, params.model.pom_dims)
+        self.learner = OnlineLearner(params.learning, params.model.pom_dims) \
+            if params.learning.online and params.controller.kind == "mpc" else None
+        if model is not None:
+            self.controller.reset(self._training_data(), model)
+
+    def _training_data(self) -> Dataset:
+        """What the models are fitted on: all of D, or (learning online) its active rows."""
+        return self.learner.training_data(self.dataset) if self.learner is not None else self.dataset
 
     # -- plumbing -------------------------------------------------------------------------
     def event(self, kind: EventKind, message: str, **data) -> None:
@@ -177,10 +198,12 @@ class Runner:
     def fit(self) -> ManipulationModel:
         """Fit Gamma and Gamma^-1 on the whole dataset (Alg. 2 line 13)."""
         t0 = time.perf_counter()
-        self.model = ManipulationModel(self.params.model).fit(self.dataset, self.rng_fit)
+        data = self._training_data()
+        self.model = ManipulationModel(self.params.model).fit(data, self.rng_fit)
+        self.controller.reset(data, self.model)
         self.state.time_fit += time.perf_counter() - t0
         self.state.fits += 1
-        self.event(EventKind.MODEL_FITTED, f"fitted on {len(self.dataset)} points", points=len(self.dataset),
+        self.event(EventKind.MODEL_FITTED, f"fitted on {len(data)} points", points=len(data),
                    model=self.model.describe())
         return self.model
 
@@ -195,9 +218,12 @@ class Runner:
             self.start()
         ex = self.params.exploration
         C = self.plant.control_dim
-        if phase == Phase.ADAPT and ex.adapt == "random":
-            d, a = a, 0
-        for u in random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored):
+        spread = ex.design == "spread"
+        if phase == Phase.ADAPT and ex.adapt in ("random", "spread"):
+            d, a, spread = a, 0, ex.adapt == "spread"
+        us = spread_controls(self.rng_explore, d, ex.l, C) if spread else \
+            random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored)
+        for u in us:
             self._explore_one(u, phase)
         dims = self.params.model.pom_dims
         for _ in range(a):
@@ -281,13 +307,22 @@ class Runner:
         lp = self.params.loop
         t0 = time.perf_counter()
         bounds = self.plant.headroom() if self.params.mpc.clip_to_bounds else None
-        res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=bounds)
+        dec = self.controller.decide(self.state.z, W, self.rng_mpc, bounds)  # Alg. 3 (or a baseline)
         self.state.time_mpc += time.perf_counter() - t0
-        t_plan = self.state.t
-        obs = self._execute(res.control, Phase.MPC)  # Alg. 1 line 7
+        t_plan, z_before = self.state.t, self.state.z
+        obs = self._execute(dec.control, Phase.MPC)  # Alg. 1 line 7
         self.state.mpc_steps += 1
-        self.sink(PlanRecord(t_plan, res.rollouts_z[res.best], float(res.costs[res.best]), res.horizon,
-                             res.rollouts_z if lp.log_all_rollouts else None))
+        self.sink(PlanRecord(t_plan, dec.path, dec.cost, dec.horizon, dec.rollouts if lp.log_all_rollouts else None))
+        applied = obs.applied if obs.applied is not None else dec.control
+        dz = obs.z - z_before
+        self.controller.learn(applied, dz)
+        if self.learner is not None and self.model is not None:  # the step joins the data (online learning)
+            t1 = time.perf_counter()
+            dropped, refit = self.learner.after_step(self.dataset, self.model, applied, dz, self.rng_fit)
+            self.state.time_fit += time.perf_counter() - t1
+            self.state.online_points += 1
+            self.state.forgotten += dropped
+            self.state.reoptimized += int(refit)
         W2 = W[:, :2]
         eps = manipulation_error(obs.z[:2], W2)  # Eq. 7 on the new observation, in the plane
         eps_true = manipulation_error(obs.z_true[:2], W2) if obs.z_true is not None else None

@@ -103,14 +103,9 @@ class GPMap:
     def __init__(self, params: ModelParams):
         self.params = params
 
-    def fit(self, X: np.ndarray, Y: np.ndarray, random_state: int) -> GPMap:
-        X = np.asarray(X, dtype=float)
-        Y = np.asarray(Y, dtype=float)
-        n, n_in = X.shape
-        self.x_mean_ = X.mean(axis=0)
-        scale = X.std(axis=0)
-        self.x_scale_ = np.where(scale > 1e-12, scale, 1.0)
-        Xs = (X - self.x_mean_) / self.x_scale_
+    def _mean_and_residual(self, Xs: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """The prior mean's coefficients ``B_`` (affine least squares, or zero) and the residual."""
+        n, n_in = Xs.shape
         A = np.hstack([Xs, np.ones((n, 1))])
         if self.params.mean == "affine":
             # ridge-regularized least squares (tiny ridge: well-posed with few points)
@@ -119,13 +114,30 @@ class GPMap:
             self.B_ = np.linalg.solve(A.T @ A + reg, A.T @ Y)
         else:
             self.B_ = np.zeros((n_in + 1, Y.shape[1]))
-        R = Y - A @ self.B_
+        return Y - A @ self.B_
+
+    def fit(self, X: np.ndarray, Y: np.ndarray, random_state: int, warm: GPMap | None = None) -> GPMap:
+        """Fit the hyperparameters (marginal likelihood, scikit-learn) and the posterior.
+
+        ``warm``: start the optimizer from that map's hyperparameters (with ``params.restarts``
+        further random starts as usual)."""
+        X = np.asarray(X, dtype=float)
+        Y = np.asarray(Y, dtype=float)
+        n, n_in = X.shape
+        self.x_mean_ = X.mean(axis=0)
+        scale = X.std(axis=0)
+        self.x_scale_ = np.where(scale > 1e-12, scale, 1.0)
+        Xs = (X - self.x_mean_) / self.x_scale_
+        R = self._mean_and_residual(Xs, Y)
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-        kernel = (ConstantKernel(1.0, (1e-3, 1e3))
-                  * RBF(length_scale=np.ones(n_in), length_scale_bounds=self.params.length_scale_bounds)
-                  + WhiteKernel(1e-2, noise_level_bounds=self.params.noise_bounds))
+        amp, ls, noise = (1.0, np.ones(n_in), 1e-2) if warm is None else \
+            (warm.amp_, 1.0 / warm.inv_ls_, float(np.clip(warm.noise_, *self.params.noise_bounds)))
+        ls = np.clip(ls, *self.params.length_scale_bounds)
+        kernel = (ConstantKernel(amp, (1e-3, 1e3))
+                  * RBF(length_scale=ls, length_scale_bounds=self.params.length_scale_bounds)
+                  + WhiteKernel(noise, noise_level_bounds=self.params.noise_bounds))
         gp = GaussianProcessRegressor(kernel=kernel, normalize_y=True,
                                       n_restarts_optimizer=self.params.restarts, random_state=random_state)
         with warnings.catch_warnings():
@@ -136,15 +148,93 @@ class GPMap:
         self.amp_ = float(k.k1.k1.constant_value)
         self.inv_ls_ = 1.0 / np.atleast_1d(np.asarray(k.k1.k2.length_scale, dtype=float))
         self.noise_ = float(k.k2.noise_level)
-        alpha = gp.alpha_
-        self.alpha_ = alpha.reshape(n, -1)
+        self._set_cholesky(np.asarray(gp.L_, dtype=float))
+        self._set_posterior(Xs, np.asarray(gp.alpha_).reshape(n, -1), np.atleast_1d(gp._y_train_mean),
+                            np.atleast_1d(gp._y_train_std))
+        return self
+
+    def _set_posterior(self, Xs: np.ndarray, alpha: np.ndarray, y_mean: np.ndarray, y_std: np.ndarray) -> None:
+        self.alpha_ = alpha
         self.Xs_train_ = Xs
         self.Xl_train_ = Xs * self.inv_ls_
-        self.y_mean_ = np.atleast_1d(gp._y_train_mean).astype(float)
-        self.y_std_ = np.atleast_1d(gp._y_train_std).astype(float)
-        self.n_out_ = Y.shape[1]
+        self.y_mean_ = np.asarray(y_mean, dtype=float)
+        self.y_std_ = np.asarray(y_std, dtype=float)
+        self.n_out_ = alpha.shape[1]
+        self._Kinv = None  # for predictive variances, made when first asked for
         self._fold()
+
+    # -- the posterior with fixed hyperparameters (no optimization): cheap enough for every step --
+    # The lower Cholesky factor of K + noise I lives in a Fortran-ordered buffer with room to grow,
+    # so extending it by a point copies nothing: O(n^2) for the triangular solves and no more.
+    @property
+    def L_(self) -> np.ndarray:
+        return self._Lbuf[: self._n, : self._n]
+
+    def _set_cholesky(self, L: np.ndarray) -> None:
+        n = len(L)
+        self._Lbuf = np.zeros((n + 16, n + 16), order="F")
+        self._Lbuf[:n, :n] = L
+        self._n = n
+
+    def _kernel(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """The RBF part of the fitted kernel between standardized inputs, (len(A), len(B))."""
+        a, b = A * self.inv_ls_, B * self.inv_ls_
+        d2 = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * a @ b.T
+        return self.amp_ * np.exp(-0.5 * np.maximum(d2, 0.0))
+
+    def _solve(self, R: np.ndarray, Xs: np.ndarray) -> None:
+        """The posterior weights for residuals R on inputs Xs, with ``L_`` already for Xs
+        (scikit-learn's normalize_y: the targets' mean and std, a zero std taken as 1)."""
+        y_mean = R.mean(axis=0)
+        y_std = R.std(axis=0)
+        y_std = np.where(y_std < 10 * np.finfo(float).eps, 1.0, y_std)
+        Yn = (R - y_mean) / y_std
+        from scipy.linalg import cho_solve
+        self._set_posterior(Xs, cho_solve((self.L_, True), Yn, check_finite=False), y_mean, y_std)
+
+    def condition(self, X: np.ndarray, Y: np.ndarray) -> GPMap:
+        """The posterior on (X, Y) with the fitted hyperparameters and input standardization:
+        what scikit-learn gives with the fitted kernel and no optimizer (tested)."""
+        Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
+        R = self._mean_and_residual(Xs, np.asarray(Y, dtype=float))
+        K = self._kernel(Xs, Xs)
+        K[np.diag_indices_from(K)] += self.noise_ + 1e-10  # the white noise, and sklearn's jitter
+        self._set_cholesky(np.linalg.cholesky(K))
+        self._solve(R, Xs)
         return self
+
+    def extend(self, X: np.ndarray, Y: np.ndarray, X_new: np.ndarray) -> GPMap:
+        """``condition`` on (X, Y) when X is the current training inputs plus the rows
+        ``X_new`` at its end: the Cholesky factor is extended, not recomputed (O(n^2) a row)."""
+        Xn = (np.asarray(X_new, dtype=float) - self.x_mean_) / self.x_scale_
+        old = self.Xs_train_
+        K12 = self._kernel(old, Xn)
+        K22 = self._kernel(Xn, Xn)
+        K22[np.diag_indices_from(K22)] += self.noise_ + 1e-10
+        from scipy.linalg import solve_triangular
+        L21 = solve_triangular(self.L_, K12, lower=True, check_finite=False).T
+        L22 = np.linalg.cholesky(K22 - L21 @ L21.T)
+        n, k = len(old), len(Xn)
+        if n + k > len(self._Lbuf):  # grow the buffer (amortized: doubling)
+            buf = np.zeros((2 * (n + k), 2 * (n + k)), order="F")
+            buf[:n, :n] = self.L_
+            self._Lbuf = buf
+        self._Lbuf[n:n + k, :n], self._Lbuf[n:n + k, n:n + k] = L21, L22
+        self._n = n + k
+        Xs = np.vstack([old, Xn])
+        self._solve(self._mean_and_residual(Xs, np.asarray(Y, dtype=float)), Xs)
+        return self
+
+    def predict_std(self, X: np.ndarray) -> np.ndarray:
+        """The posterior standard deviation of the mean at X, (m,) per input, in the targets'
+        units (the largest over outputs): how little the data say about X."""
+        if self._Kinv is None:
+            Linv = np.linalg.inv(self.L_)
+            self._Kinv = Linv.T @ Linv
+        Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
+        Ks = self._kernel(self.Xs_train_, Xs)                       # (n, m)
+        var = self.amp_ - ((self._Kinv @ Ks) * Ks).sum(axis=0)      # normalized units
+        return np.sqrt(np.maximum(var, 0.0)) * float(self.y_std_.max())
 
     def _fold(self) -> None:
         """Fold standardization, length scales, amplitude and target normalization into a few
@@ -186,6 +276,8 @@ class GPMap:
         # would import scikit-learn, about 1.4 s, into every command that only predicts)
         state = self.__dict__.copy()
         state.pop("gp_", None)
+        state["_Lbuf"] = np.asfortranarray(self.L_.copy())  # no spare room on disk
+        state["_Kinv"] = None
         return state
 
     def predict_sklearn(self, X: np.ndarray) -> np.ndarray:
@@ -214,17 +306,36 @@ class ManipulationModel:
     def __init__(self, params: ModelParams):
         self.params = params
 
-    def fit(self, data: Dataset, rng: np.random.Generator) -> ManipulationModel:
+    def fit(self, data: Dataset, rng: np.random.Generator, warm: ManipulationModel | None = None) -> ManipulationModel:
+        """Fit both maps: hyperparameters and posterior (``warm``: start from its hyperparameters)."""
         if len(data) < 2:
             raise ValueError("fitting needs at least 2 data points")
         dZ = data.dZ[:, : self.params.pom_dims]
         seeds = rng.integers(0, 2**31 - 1, size=2)
-        self.forward_ = GPMap(self.params).fit(data.U, dZ, int(seeds[0]))
-        self.inverse_ = GPMap(self.params).fit(dZ, data.U, int(seeds[1]))
+        self.forward_ = GPMap(self.params).fit(data.U, dZ, int(seeds[0]), warm.forward_ if warm else None)
+        self.inverse_ = GPMap(self.params).fit(dZ, data.U, int(seeds[1]), warm.inverse_ if warm else None)
         self.n_points_ = len(data)
         self.control_dim_ = data.U.shape[1]
         self.format_ = self.FORMAT
         return self
+
+    def condition(self, data: Dataset, appended: int = 0) -> ManipulationModel:
+        """Both maps' posteriors on ``data`` with their hyperparameters kept (no optimization).
+        ``appended``: data is the current training data plus that many rows at its end, so the
+        Cholesky factors are extended instead of recomputed."""
+        dZ = data.dZ[:, : self.params.pom_dims]
+        if appended and self.n_points_ + appended == len(data):
+            self.forward_.extend(data.U, dZ, data.U[-appended:])
+            self.inverse_.extend(dZ, data.U, dZ[-appended:])
+        else:
+            self.forward_.condition(data.U, dZ)
+            self.inverse_.condition(dZ, data.U)
+        self.n_points_ = len(data)
+        return self
+
+    def forward_std(self, U: np.ndarray) -> np.ndarray:
+        """How uncertain Gamma is at controls U (m, C): posterior std of the predicted motion, mm, (m,)."""
+        return self.forward_.predict_std(np.asarray(U, dtype=float))
 
     @property
     def dims(self) -> int:

@@ -16,6 +16,7 @@ All Q rollouts are evaluated together: one call of each model per horizon step.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Literal, Protocol
 
 import numpy as np
@@ -31,6 +32,10 @@ class Model(Protocol):
 
     def inverse(self, dZ: np.ndarray) -> np.ndarray: ...
 
+    def forward_std(self, U: np.ndarray) -> np.ndarray:
+        """How uncertain forward is at U (m, C): (m,) mm (used only with uncertainty_weight > 0)."""
+        ...
+
 
 @params
 class MPCParams:
@@ -43,6 +48,9 @@ class MPCParams:
         default="std", help="how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
     aim_offset: int = param(
         default=1, help="waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)", ge=0)
+    uncertainty_weight: float = param(
+        default=0.0, help="add weight x (the forward model's posterior std at each rollout control) to a rollout's cost: "
+                          "rollouts through regions the data do not cover cost more (0: the paper's Eq. 9)", ge=0)
     clip_to_bounds: bool = param(
         default=True, help="clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 
@@ -65,12 +73,15 @@ class MPCResult:
 
 
 def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCParams,
-             rng: np.random.Generator, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> MPCResult:
+             rng: np.random.Generator, bounds: tuple[np.ndarray, np.ndarray] | None = None,
+             uncertainty: Callable[[np.ndarray], np.ndarray] | None = None) -> MPCResult:
     """Alg. 3: the control for POM z (mm) on the segment ``waypoints`` (W_i, (M, D) mm).
 
     ``bounds``: (lo, hi) of the allowed control increment, (C,) each, from the actuators'
     current targets and ranges; used only when ``params.clip_to_bounds``: each rollout's k-th
     control is clipped to what its earlier controls left of that headroom.
+    ``uncertainty``: the forward model's posterior std at controls (m, C) -> (m,) mm; with
+    ``params.uncertainty_weight`` > 0 each rollout pays weight x the sum of it over its controls.
     """
     D = waypoints.shape[1]
     M = len(waypoints)
@@ -106,8 +117,11 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
                 spent += u
         us[:, k] = u
         zs[:, k + 1] = model.forward(u) + zs[:, k]
+    assert us is not None
     diff = zs - waypoints[idx_cost]
     costs = np.sqrt((diff * diff).sum(axis=-1)).sum(axis=1)  # Eq. 9
+    if uncertainty is not None and params.uncertainty_weight > 0:
+        costs += params.uncertainty_weight * uncertainty(us.reshape(Q * L, -1)).reshape(Q, L).sum(axis=1)
     best = int(np.argmin(costs))
     return MPCResult(control=us[best, 0].copy(), j_star=j, horizon=L, rollouts_z=zs,
                      rollouts_u=us, costs=costs, best=best)

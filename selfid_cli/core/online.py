@@ -1,0 +1,93 @@
+"""Learning while moving: executed MPC steps join the data the GP models are conditioned on.
+
+The paper learns only from exploratory and adapting actions (Sec. IV-A). With
+``learning.online`` every executed MPC step (control as applied, observed POM motion) joins the
+dataset as well, and both GPs are re-conditioned on it at once with their hyperparameters kept:
+the Cholesky factors are extended by the new point (O(n^2), well under a camera frame), and the
+hyperparameters are re-optimised, warm-started, only every ``reoptimize_every`` points. The data
+the models see stay bounded: the exploratory and adapting points, and the latest ``window`` MPC
+steps. With ``forget``, two surprises in a row -- steps whose motion misses the model's
+prediction by more than ``forget_mm`` (a bump, a regrasp, slipping contacts) -- drop the older
+points that the recent motions contradict (their residual against an affine fit of the recent
+steps exceeds ``forget_mm``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from selfid_cli.core.model import Dataset, ManipulationModel
+from selfid_cli.core.params import param, params
+from selfid_cli.core.records import Phase
+
+
+@params
+class LearningParams:
+    """Online learning of the GP models from executed steps (off: the paper)."""
+
+    online: bool = param(default=False, help="executed MPC steps join the data the models are conditioned on")
+    window: int = param(default=30, help="the models see at most this many of the latest MPC steps", ge=1)
+    reoptimize_every: int = param(
+        default=0, help="re-optimise the hyperparameters (warm-started) every this many online points; 0: never", ge=0)
+    forget: bool = param(default=False, help="after two surprising steps, drop old points the recent motions contradict")
+    forget_mm: float = param(default=0.4, help="a step is a surprise when its motion misses the prediction by more, mm", gt=0)
+    recent: int = param(default=6, help="forgetting: the steps that stand for the new behaviour", ge=3)
+
+
+class OnlineLearner:
+    """Which rows of the dataset the models see, and keeping the models conditioned on them."""
+
+    def __init__(self, params: LearningParams, dims: int):
+        self.params, self.dims = params, dims
+        self.forgotten: set[int] = set()
+        self.surprises = 0
+        self.added = 0
+
+    def active(self, data: Dataset) -> np.ndarray:
+        """Indices of the rows the models are conditioned on, oldest first."""
+        mpc = [i for i, p in enumerate(data.phase) if p == Phase.MPC and i not in self.forgotten]
+        keep = set(mpc[-self.params.window:])
+        return np.array([i for i, p in enumerate(data.phase)
+                         if i not in self.forgotten and (p != Phase.MPC or i in keep)], dtype=int)
+
+    def training_data(self, data: Dataset) -> Dataset:
+        idx = self.active(data)
+        return Dataset(data.U[idx], data.dZ[idx], [data.phase[i] for i in idx])
+
+    def after_step(self, data: Dataset, model: ManipulationModel, u: np.ndarray, dz: np.ndarray,
+                   rng: np.random.Generator) -> tuple[int, bool]:
+        """The executed step (u, dz) joins ``data``; ``model`` is updated in place (or refitted).
+        Returns (points forgotten now, whether the hyperparameters were re-optimised)."""
+        p = self.params
+        miss = float(np.linalg.norm(model.forward(u[None, :])[0] - dz[: self.dims]))
+        self.surprises = self.surprises + 1 if miss > p.forget_mm else 0
+        before = self.active(data)
+        data.add(u, dz, Phase.MPC)
+        self.added += 1
+        dropped = self._forget(data) if p.forget and self.surprises >= 2 else 0
+        after = self.active(data)
+        train = self.training_data(data)
+        refit = p.reoptimize_every > 0 and self.added % p.reoptimize_every == 0
+        if refit:
+            model.fit(train, rng, warm=model)
+        else:
+            appended = len(after) - len(before) if dropped == 0 and np.array_equal(after[:len(before)], before) else 0
+            model.condition(train, appended=appended)
+        return dropped, refit
+
+    def _forget(self, data: Dataset) -> int:
+        """Drop the older active points the last ``recent`` steps contradict."""
+        idx = self.active(data)
+        if len(idx) <= self.params.recent + 2:
+            return 0
+        recent, old = idx[-self.params.recent:], idx[:-self.params.recent]
+        A = np.hstack([data.U[recent], np.ones((len(recent), 1))])
+        coef = np.linalg.lstsq(A, data.dZ[recent, : self.dims], rcond=None)[0]
+        resid = np.linalg.norm(np.hstack([data.U[old], np.ones((len(old), 1))]) @ coef - data.dZ[old, : self.dims], axis=1)
+        bad = old[resid > self.params.forget_mm]
+        # never below what a fit needs: keep the best-agreeing old points if too many disagree
+        if len(idx) - len(bad) < 4:
+            bad = bad[np.argsort(resid[resid > self.params.forget_mm])][: max(0, len(idx) - 4)]
+        self.forgotten.update(int(i) for i in bad)
+        self.surprises = 0
+        return len(bad)
