@@ -10,14 +10,22 @@ import struct
 
 import numpy as np
 import pytest
-
 from hwfakes import SyntheticCamera, hand_servos, hw_yaml
-from selfid_cli.errors import UserError
+
 from selfid_cli.core.plant import PlantFault
+from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config
-from selfid_cli.plants.hardware.emulator import Instruction, Protocol2Emulator, StatusError, crc16, packet, stuff, unstuff
+from selfid_cli.plants.hardware.emulator import (
+    Instruction,
+    Protocol2Emulator,
+    StatusError,
+    crc16,
+    packet,
+    stuff,
+    unstuff,
+)
 from selfid_cli.plants.hardware.plant import HardwarePlant
 from selfid_cli.plants.hardware.tracker import TagTracker
 

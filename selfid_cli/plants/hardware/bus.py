@@ -10,11 +10,17 @@ from __future__ import annotations
 
 import struct
 
-from selfid_cli.errors import UserError
 from selfid_cli.core.plant import PlantFault
+from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware.config import ServoConfig
-from selfid_cli.plants.hardware.control_tables import (HARDWARE_ERROR_BITS, P1_ERROR_BITS, TABLES, ControlTable,
-                                                        Torque, decode_bits)
+from selfid_cli.plants.hardware.control_tables import (
+    HARDWARE_ERROR_BITS,
+    P1_ERROR_BITS,
+    TABLES,
+    ControlTable,
+    Torque,
+    decode_bits,
+)
 
 
 class HardwareSetupError(UserError):

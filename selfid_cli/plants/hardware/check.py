@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from selfid_cli.errors import UserError
 from selfid_cli.core.plant import PlantFault
+from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import open_source
 from selfid_cli.plants.hardware.config import load_hardware_config
@@ -82,8 +82,9 @@ def _camera(cfg, frames: int, console) -> bool:
         tracker = TagTracker(cfg.tracker, cam, source)
         seen, pos = 0, []
         t_read = t_detect = 0.0
-        n = 0
-        for n in range(1, frames + 1):
+        n = 0  # frames read
+        for _ in range(frames):
+            n += 1
             t0 = time.perf_counter()
             frame = source.read()
             t1 = time.perf_counter()

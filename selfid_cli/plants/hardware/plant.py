@@ -38,7 +38,7 @@ from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
 from selfid_cli.plants.hardware.tracker import TagTracker
 
-_OPEN: "set[HardwarePlant]" = set()  # strong references: an unclosed plant is still released at exit
+_OPEN: set[HardwarePlant] = set()  # strong references: an unclosed plant is still released at exit
 _SIGNALS = tuple(s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)) if s is not None)
 
 

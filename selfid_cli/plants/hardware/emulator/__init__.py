@@ -15,8 +15,17 @@ Modules: ``packets`` (CRC, stuffing, framing), ``servo`` (one XM430: control tab
 ``server`` (the process behind the pseudo-terminal, and the test's view of its servos).
 """
 
-from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADER, Instruction, StatusError, crc16,
-                                                         packet, stuff, unstuff)
+from selfid_cli.plants.hardware.emulator.packets import (
+    ALERT,
+    BROADCAST,
+    HEADER,
+    Instruction,
+    StatusError,
+    crc16,
+    packet,
+    stuff,
+    unstuff,
+)
 from selfid_cli.plants.hardware.emulator.server import Protocol2Emulator, ServoView
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
 

@@ -12,8 +12,16 @@ import time
 import tty
 
 from selfid_cli.plants.hardware.control_tables import XM430
-from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADER, Instruction, StatusError, crc16,
-                                                         packet, unstuff)
+from selfid_cli.plants.hardware.emulator.packets import (
+    ALERT,
+    BROADCAST,
+    HEADER,
+    Instruction,
+    StatusError,
+    crc16,
+    packet,
+    unstuff,
+)
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
 
 _BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)  # the XM430's
@@ -49,7 +57,7 @@ class ServoView:
     ``Protocol2Emulator.lock``: the emulator could not take it).
     """
 
-    def __init__(self, emu: "Protocol2Emulator", index: int):
+    def __init__(self, emu: Protocol2Emulator, index: int):
         self._emu = emu
         self._i = index * _SLOTS
 
@@ -159,7 +167,7 @@ class Protocol2Emulator:
         if self._proc is not None:
             self.wait_until(lambda: shared[counters + _APPLIED] >= requested, what="the emulator to apply a setting")
 
-    def __enter__(self) -> "Protocol2Emulator":
+    def __enter__(self) -> Protocol2Emulator:
         self.start()
         return self
 

@@ -8,7 +8,6 @@ import dataclasses
 from selfid_cli.plants.hardware.control_tables import XM430, OperatingMode, Torque
 from selfid_cli.plants.hardware.emulator.packets import StatusError
 
-
 _MODES = frozenset(OperatingMode)
 # extended and current-based position: goals anywhere in +-256 turns, the position limits do not apply
 _UNLIMITED_MODES = (OperatingMode.EXTENDED_POSITION, OperatingMode.CURRENT_BASED_POSITION)
