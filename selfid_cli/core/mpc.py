@@ -98,6 +98,7 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
         if noise is not None:
             u += noise[k]
         if clip:  # what is left of the headroom after this rollout's earlier controls
+            assert bounds is not None  # clip implies bounds
             if spent is None:
                 np.clip(u, bounds[0], bounds[1], out=u)
                 spent = u.copy()
@@ -106,6 +107,7 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
                 spent += u
         us[:, k] = u
         zs[:, k + 1] = model.forward(u) + zs[:, k]
+    assert us is not None  # L >= 1: the loop above ran
     diff = zs - waypoints[idx_cost]
     costs = np.sqrt((diff * diff).sum(axis=-1)).sum(axis=1)  # Eq. 9
     best = int(np.argmin(costs))

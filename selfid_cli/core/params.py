@@ -16,7 +16,7 @@ import dataclasses
 import math
 import types
 from collections.abc import Callable
-from typing import Any, Literal, TypeVar, Union, dataclass_transform, get_args, get_origin, get_type_hints
+from typing import Any, Literal, TypeVar, Union, cast, dataclass_transform, get_args, get_origin, get_type_hints
 
 T = TypeVar("T")
 
@@ -176,7 +176,7 @@ def params(cls: type[T]) -> type[T]:
         if own is not None:
             own(self)
 
-    cls.__post_init__ = __post_init__
+    cast(Any, cls).__post_init__ = __post_init__  # cast: type[T] declares no __post_init__; this adds it
     return dataclasses.dataclass(frozen=True)(cls)
 
 

@@ -30,11 +30,14 @@ def _shape_geom(shape: ShapeConfig, index: int, mass: float, rgba: str) -> tuple
     common = f'name="obj{index}" pos="{_f(ox)} {_f(oy)} 0" quat="{quat}" mass="{_f(mass)}" rgba="{rgba}"'
     h = _HALF_HEIGHT_M
     if shape.type == "circle":
+        assert shape.diameter_mm is not None  # required for a circle (ShapeConfig.__post_init__)
         return "", f'<geom {common} type="cylinder" size="{_f(shape.diameter_mm / 2000)} {_f(h)}"/>'
     if shape.type == "ellipse":
+        assert shape.width_mm is not None and shape.depth_mm is not None  # required (ShapeConfig.__post_init__)
         return "", (f'<geom {common} type="ellipsoid" size="{_f(shape.width_mm / 2000)} '
                     f'{_f(shape.depth_mm / 2000)} {_f(h)}"/>')
     if shape.type == "rounded_rectangle" and shape.corner_radius_mm == 0:
+        assert shape.width_mm is not None and shape.depth_mm is not None  # required (ShapeConfig.__post_init__)
         return "", (f'<geom {common} type="box" size="{_f(shape.width_mm / 2000)} '
                     f'{_f(shape.depth_mm / 2000)} {_f(h)}"/>')
     # rounded rectangles and polygons: a convex prism mesh (outline without the shape's own pose)

@@ -47,8 +47,10 @@ class ShapeConfig:
         for name in need:
             if getattr(self, name) is None:
                 raise ParamError(name, f"required for a {self.type}")
-        if self.type == "rounded_rectangle" and 2 * self.corner_radius_mm > min(self.width_mm, self.depth_mm):
-            raise ParamError("corner_radius_mm", "must be at most half the smaller side")
+        if self.type == "rounded_rectangle":
+            assert self.width_mm is not None and self.depth_mm is not None  # required, checked just above
+            if 2 * self.corner_radius_mm > min(self.width_mm, self.depth_mm):
+                raise ParamError("corner_radius_mm", "must be at most half the smaller side")
         if self.type == "polygon":
             v = np.asarray(self.vertices_mm, dtype=float)
             if len(v) < 3:
@@ -61,12 +63,15 @@ class ShapeConfig:
     def outline(self, n: int = 64) -> np.ndarray:
         """The shape's boundary as a counter-clockwise polygon in the object frame, (n, 2) mm."""
         if self.type == "circle":
+            assert self.diameter_mm is not None  # required for a circle (__post_init__)
             th = np.linspace(0, 2 * np.pi, n, endpoint=False)
             pts = 0.5 * self.diameter_mm * np.c_[np.cos(th), np.sin(th)]
         elif self.type == "ellipse":
+            assert self.width_mm is not None and self.depth_mm is not None  # required for an ellipse (__post_init__)
             th = np.linspace(0, 2 * np.pi, n, endpoint=False)
             pts = np.c_[0.5 * self.width_mm * np.cos(th), 0.5 * self.depth_mm * np.sin(th)]
         elif self.type == "rounded_rectangle":
+            assert self.width_mm is not None and self.depth_mm is not None  # required for it (__post_init__)
             r = self.corner_radius_mm
             hx, hy = 0.5 * self.width_mm - r, 0.5 * self.depth_mm - r
             if r <= 0:
