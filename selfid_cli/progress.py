@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
 from selfid_cli.core.records import ControlRecord, EventRecord, Record, ReferenceRecord
 
@@ -17,7 +17,7 @@ class RunProgress:
         self.bar = Progress(TextColumn("{task.description:<10}"), BarColumn(), MofNCompleteColumn(),
                             TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console,
                             transient=False, disable=not enabled)
-        self.task = None
+        self.task: TaskID | None = None
         self.adapt = 0
         self.steps = 0
 

@@ -9,6 +9,7 @@ communication result and the status packet's error byte; problems become one-lin
 from __future__ import annotations
 
 import struct
+from typing import Any
 
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.errors import UserError
@@ -46,8 +47,9 @@ class DynamixelBus:
         self.cfg = cfg
         self.table: ControlTable = TABLES[cfg.model]
         self.ids = [m.id for m in cfg.motors]
-        self.port = None
-        self.ph = None
+        # dynamixel-sdk has no type hints: its PortHandler and PacketHandler, once open()
+        self.port: Any | None = None
+        self.ph: Any | None = None
         self.last_errors: dict[int, int] = {}  # Protocol 1.0: error bits of the status packets since the last check
 
     # -- connection -------------------------------------------------------------------------
@@ -80,17 +82,20 @@ class DynamixelBus:
     def _result(self, what: str, dxl_id: int, comm: int, error: int) -> None:
         sdk = _sdk()
         if comm != sdk.COMM_SUCCESS:
+            assert self.ph is not None  # open() first
             raise PlantFault(f"servo {dxl_id}: {what} failed: {self.ph.getTxRxResult(comm)}")
         if error:
             self.last_errors[dxl_id] = error
             code = error & 0x7F if self.cfg.protocol == 2.0 else error
             # Protocol 2.0: bit 7 (Alert) only says a hardware error is set; hardware_errors() reads it
             if code:
+                assert self.ph is not None  # open() first
                 raise PlantFault(f"servo {dxl_id}: {what}: {self.ph.getRxPacketError(code)}")
 
     def ping(self) -> tuple[dict[int, int], list[int]]:
         """Ping every configured id: ({id: model number}, [ids that did not answer])."""
         sdk = _sdk()
+        assert self.ph is not None  # open() first
         found, missing = {}, []
         for i in self.ids:
             model, comm, _err = self.ph.ping(self.port, i)
@@ -124,6 +129,7 @@ class DynamixelBus:
 
     # -- register access ----------------------------------------------------------------------
     def write(self, dxl_id: int, name: str, value: int) -> None:
+        assert self.ph is not None  # open() first
         addr, size = self.table.reg(name)
         fn = {1: self.ph.write1ByteTxRx, 2: self.ph.write2ByteTxRx, 4: self.ph.write4ByteTxRx}[size]
         comm, error = fn(self.port, dxl_id, addr, int(value) & ((1 << (8 * size)) - 1))
@@ -131,6 +137,7 @@ class DynamixelBus:
 
     def read(self, dxl_id: int, name: str, signed: bool = False) -> int:
         sdk = _sdk()
+        assert self.ph is not None  # open() first
         addr, size = self.table.reg(name)
         fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
         for attempt in range(self.READ_ATTEMPTS):
@@ -161,6 +168,7 @@ class DynamixelBus:
         for i in self.ids:
             lo, hi = limits[i]
             if t.protocol == 2.0:
+                assert t.position_mode is not None  # every Protocol 2.0 table names its operating mode
                 # (in current-based position mode the servo ignores its position limits: the
                 # plant's own clipping and write_goals' check are what keep goals in range)
                 eeprom = {"operating_mode": t.position_mode, "current_limit": self.force_limit_raw(),
@@ -197,7 +205,7 @@ class DynamixelBus:
             self.port.clearPort()
         except Exception:
             pass
-        failures = {}
+        failures: dict[int, str] = {}
         for i in self.ids:
             for _ in range(2):
                 try:
@@ -234,6 +242,7 @@ class DynamixelBus:
             raise PlantFault(f"goal payload {payload.hex()} contains FF FF FD; not sent")
         comm = group.txPacket()
         if comm != sdk.COMM_SUCCESS:
+            assert self.ph is not None  # open() first
             raise PlantFault(f"sync write of goal positions failed: {self.ph.getTxRxResult(comm)}")
 
     READ_ATTEMPTS = 3  # a status packet lost on the bus is read again (reads are idempotent)
@@ -259,6 +268,7 @@ class DynamixelBus:
                 group.addParam(i)
             comm = group.txRxPacket()
             if comm != sdk.COMM_SUCCESS:
+                assert self.ph is not None  # open() first
                 raise PlantFault(f"sync read of the servo states failed: {self.ph.getTxRxResult(comm)}")
             for i in self.ids:
                 if not group.isAvailable(i, start, end - start):

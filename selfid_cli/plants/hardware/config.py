@@ -34,7 +34,8 @@ class MotorConfig:
 class ServoConfig:
     port: str = param(default="/dev/ttyUSB0", help="serial port of the U2D2 (or any Dynamixel adapter)")
     baud: int = param(default=57600, help="baud rate set in every servo (factory: 57600)")
-    protocol: Literal[1.0, 2.0] = param(default=2.0, help="2.0 for XM430, 1.0 for MX-28 / RX-28")
+    # float choices are outside PEP 586 (mypy: valid-type), but params checks a value against them at run time
+    protocol: Literal[1.0, 2.0] = param(default=2.0, help="2.0 for XM430, 1.0 for MX-28 / RX-28")  # type: ignore[valid-type]
     model: Literal["xm430", "mx28", "rx28"] = param(default="xm430", help="servo family: its control table and limits")
     motors: tuple[MotorConfig, ...] = param(default_factory=tuple, help="the motors, with their roles")
     force_limit: float = param(default=0.4, help="current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)

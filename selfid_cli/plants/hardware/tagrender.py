@@ -63,7 +63,7 @@ def render(tag_id: int, size_m: float, K: np.ndarray, R: np.ndarray, t: np.ndarr
     m = pad.shape[0]
     half = size_m / 2 * (m / n)
     # pixel centres of the padded image span [-0.5, m - 0.5]; its outer edge is +-half in the tag plane
-    src = np.float32([[-0.5, -0.5], [m - 0.5, -0.5], [m - 0.5, m - 0.5], [-0.5, m - 0.5]])
+    src = np.array([[-0.5, -0.5], [m - 0.5, -0.5], [m - 0.5, m - 0.5], [-0.5, m - 0.5]], dtype=np.float32)
     # image x to the right, y down, as the tag's own frame in pupil-apriltags (x right, y down, z away)
     obj = np.array([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]])
     dst = project(K, R, t, obj).astype(np.float32)

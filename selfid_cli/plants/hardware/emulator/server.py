@@ -129,7 +129,7 @@ class Protocol2Emulator:
         self._log: list[tuple[str, bytes]] = []
         self._stop = self._ctx.Event()
         self._ready = self._ctx.Event()
-        self._proc = None
+        self._proc: mp.process.BaseProcess | None = None
         self.port = ""
 
     @property
