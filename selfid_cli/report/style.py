@@ -5,7 +5,7 @@ of objects, box plots, saving (PNG and PDF), and the two-panel figure of runs ag
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +51,7 @@ def variant_colors(variants: list[str]) -> dict[str, tuple]:
     return {v: VARIANT_PALETTE[i % len(VARIANT_PALETTE)] for i, v in enumerate(variants)}
 
 
-def boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None) -> None:
+def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None) -> None:
     """One box per group at its position; an empty group keeps its place, drawn as nothing."""
     if not any(len(g) for g in groups):
         return

@@ -63,7 +63,7 @@ def summary_rows(runs: list[Run]) -> list[dict]:
             "incomplete_logs": sum(not r.complete for r in rs),
             "error_mean_mm": _mean_of_known([r.error_mean() for r in done]),
             "error_true_mean_mm": _mean_of_known([r.error_mean(True) for r in done]),
-            "error_max_mm": max((r.error_max() for r in done if r.error_max() is not None), default=None),
+            "error_max_mm": max((m for m in (r.error_max() for r in done) if m is not None), default=None),
             "traces_max_over_2mm": sum(1 for r in done if (r.error_max() or 0) > 2.0),
             "adapt_mean": float(np.mean([r.adapt_actions for r in rs])),
             "adapt_median": float(np.median([r.adapt_actions for r in rs])),

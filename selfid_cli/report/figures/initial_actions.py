@@ -38,8 +38,8 @@ def fig_initial(runs: list[Run], out: Path) -> InitialActionsFigure:
     levels, variants, colors = panels.levels, panels.variants, panels.colors
     series = {}
     for v in variants:
-        errs = [[r.error_mean() for r in panels.cell(v, n) if r.finished and r.error_mean() is not None] for n in levels]
-        series[v] = InitialSeries(errs, [np.mean(e) if e else np.nan for e in errs],
+        errs = [[e for e in (r.error_mean() for r in panels.cell(v, n) if r.finished) if e is not None] for n in levels]
+        series[v] = InitialSeries(errs, [float(np.mean(e)) if e else np.nan for e in errs],
                                   [[r.adapt_actions for r in panels.cell(v, n)] for n in levels])
     a1, a2 = panels.axes
     off = np.linspace(-0.2, 0.2, len(variants)) if len(variants) > 1 else [0.0]

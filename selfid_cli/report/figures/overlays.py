@@ -55,6 +55,7 @@ def draw_overlay(ax, o: Overlay) -> None:
     triangles) actions where they happened."""
     r = o.run
     if o.reference is not None:
+        assert r.keypoints is not None  # overlay() makes a reference only from keypoints
         ax.plot(o.reference[:, 0], o.reference[:, 1], "-", color=GREEN, lw=2.0, alpha=0.8, label="reference", zorder=1)
         ax.plot(r.keypoints[:, 0], r.keypoints[:, 1], "o", color="red", ms=3, label="keypoints", zorder=4)
     if o.executed is not None:

@@ -33,10 +33,10 @@ class SigmaFigure:
 
 def _series(cells: list[list[Run]]) -> SigmaSeries:
     adapt = [[r.adapt_actions for r in c] for c in cells]
-    errs = [[r.error_mean() for r in c if r.finished and r.error_mean() is not None] for c in cells]
-    return SigmaSeries(adapt_mean=[np.mean(a) if a else np.nan for a in adapt],
-                       adapt_sem=[np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0 for a in adapt],
-                       error_mean=[np.mean(e) if e else np.nan for e in errs],
+    errs = [[e for e in (r.error_mean() for r in c if r.finished) if e is not None] for c in cells]
+    return SigmaSeries(adapt_mean=[float(np.mean(a)) if a else np.nan for a in adapt],
+                       adapt_sem=[float(np.std(a, ddof=1) / np.sqrt(len(a))) if len(a) > 1 else 0.0 for a in adapt],
+                       error_mean=[float(np.mean(e)) if e else np.nan for e in errs],
                        share_finished=[sum(r.finished for r in c) / max(1, len(c)) for c in cells])
 
 

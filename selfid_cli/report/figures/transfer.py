@@ -39,7 +39,7 @@ def _explored(r: Run) -> int:
 
 
 def _finished_errors(rs: list[Run]) -> list[float]:
-    return [r.error_mean() for r in rs if r.finished and r.error_mean() is not None]
+    return [e for e in (r.error_mean() for r in rs if r.finished) if e is not None]
 
 
 def _panel(runs: list[Run], transfers: list[Run], variant: str, source_obj: str | None) -> TransferPanel:
