@@ -9,6 +9,7 @@ saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from selfid_cli import config as configmod
 from selfid_cli.core.loop import split_initial
@@ -65,7 +66,7 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
             "variant": cfg.variant, "seed": seed}
 
 
-def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: object) -> RunInfo:
+def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:  # kw: more RunInfo fields
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 from selfid_cli.core.loop import AlgorithmParams, ExplorationParams, LoopParams
 from selfid_cli.core.model import ModelParams
@@ -97,7 +97,9 @@ def load_run_config(path: str | Path | None = None, variant: str | None = None,
     algorithm = dataclasses.replace(algorithm, variant=chosen)
     # every backend section is checked, the chosen backend's one is used
     sections = {b: registry.load_section(registry.get(b), doc, data[b], (b,)) for b in registry.names() if b in data}
-    return RunConfig(backend=name, variant=chosen, algorithm=algorithm, plant=sections.get(name))
+    # cast: chosen is a key of VARIANTS (checked above), the names of RunConfig.variant
+    return RunConfig(backend=name, variant=cast(Literal["default", "paper"], chosen), algorithm=algorithm,
+                     plant=sections.get(name))
 
 
 def apply_overlay(cfg: RunConfig, doc: YamlDoc, data: dict, prefix: tuple) -> RunConfig:

@@ -49,7 +49,9 @@ class RandomWalkResult:
 
 def random_walk(plant: Plant, n: int, l: float, rng: np.random.Generator, progress: Progress = _noop) -> RandomWalkResult:
     """n increments uniform in [-l, l]^C from the plant's current state."""
-    times, settles, pts = [], [], [_pos(plant.observe())]
+    times: list[float] = []
+    settles: list[int | None] = []
+    pts = [_pos(plant.observe())]
     for i in range(n):
         u = rng.uniform(-l, l, size=plant.control_dim)
         t0 = time.perf_counter()

@@ -51,7 +51,7 @@ def now() -> str:
 
 
 def versions() -> dict:
-    out = {"selfid": __version__, "python": platform.python_version()}
+    out: dict[str, str | None] = {"selfid": __version__, "python": platform.python_version()}
     for lib in LIBRARIES:
         try:
             out[lib] = metadata.version(lib)

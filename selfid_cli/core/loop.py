@@ -239,6 +239,7 @@ class Runner:
             raise ValueError("trace needs a fitted model: explore first or pass one in")
         if self.state.z is None:
             self.start()
+        assert self.state.z is not None  # start() observed it
         lp = self.params.loop
         dims = self.model.dims
         # Alg. 1 lines 1-2: z_0 is observed before the self-identification and x_0 = z_0; the
@@ -281,6 +282,7 @@ class Runner:
         lp = self.params.loop
         t0 = time.perf_counter()
         bounds = self.plant.headroom() if self.params.mpc.clip_to_bounds else None
+        assert self.model is not None and self.state.z is not None  # trace() checked the model and started
         res = mpc_step(self.model, self.state.z, W, self.params.mpc, self.rng_mpc, bounds=bounds)
         self.state.time_mpc += time.perf_counter() - t0
         t_plan = self.state.t

@@ -25,7 +25,8 @@ from selfid_cli.core.trajectory import nearest_waypoint
 
 
 class Model(Protocol):
-    dims: int
+    @property
+    def dims(self) -> int: ...  # read-only (ManipulationModel's is a property)
 
     def forward(self, U: np.ndarray) -> np.ndarray: ...
 

@@ -60,7 +60,7 @@ class RegionSource(Protocol):
 
 
 class TagTracker:
-    def __init__(self, cfg: TrackerConfig, cam: CameraConfig, source: FrameSource):
+    def __init__(self, cfg: TrackerConfig, cam: CameraConfig, source: FrameSource | RegionSource):
         self.cfg = cfg
         self.cam = cam
         self.source = source
