@@ -71,7 +71,7 @@ class ShapeConfig:
             th = np.linspace(0, 2 * np.pi, n, endpoint=False)
             pts = np.c_[0.5 * self.width_mm * np.cos(th), 0.5 * self.depth_mm * np.sin(th)]
         elif self.type == "rounded_rectangle":
-            assert self.width_mm is not None and self.depth_mm is not None  # required for it (__post_init__)
+            assert self.width_mm is not None and self.depth_mm is not None  # required (__post_init__)
             r = self.corner_radius_mm
             hx, hy = 0.5 * self.width_mm - r, 0.5 * self.depth_mm - r
             if r <= 0:
