@@ -66,7 +66,7 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
             "variant": cfg.variant, "seed": seed}
 
 
-def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:  # kw: more RunInfo fields
+def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
 
