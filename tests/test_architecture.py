@@ -18,12 +18,12 @@ def _imports(tree):
             yield node.module or ""
 
 
-def test_core_imports_only_the_core_numpy_sklearn_and_pure_stdlib():
+def test_core_imports_only_the_core_numpy_scipy_sklearn_and_pure_stdlib():
     # nothing from plants/, session, logs, report, sweep or the CLI: the plant is reached
     # through the port in core/plant.py only
     for path in CORE.glob("*.py"):
         for name in _imports(ast.parse(path.read_text())):
-            ok = name.startswith(("selfid_cli.core", "numpy", "sklearn")) or name.split(".")[0] in STDLIB_PURE
+            ok = name.startswith(("selfid_cli.core", "numpy", "scipy", "sklearn")) or name.split(".")[0] in STDLIB_PURE
             assert ok, f"{path.name} imports {name}"
 
 

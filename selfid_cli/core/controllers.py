@@ -25,7 +25,7 @@ from typing import Literal, Protocol
 import numpy as np
 
 from selfid_cli.core.model import Dataset
-from selfid_cli.core.mpc import MPCParams, Model, mpc_step
+from selfid_cli.core.mpc import Model, MPCParams, mpc_step
 from selfid_cli.core.params import param, params
 from selfid_cli.core.trajectory import nearest_waypoint
 

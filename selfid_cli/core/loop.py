@@ -265,6 +265,7 @@ class Runner:
             raise ValueError("trace needs a fitted model: explore first or pass one in")
         if self.state.z is None:
             self.start()
+        assert self.state.z is not None  # start() observed it
         lp = self.params.loop
         dims = self.model.dims
         # Alg. 1 lines 1-2: z_0 is observed before the self-identification and x_0 = z_0; the
@@ -307,6 +308,7 @@ class Runner:
         lp = self.params.loop
         t0 = time.perf_counter()
         bounds = self.plant.headroom() if self.params.mpc.clip_to_bounds else None
+        assert self.state.z is not None  # trace() started
         dec = self.controller.decide(self.state.z, W, self.rng_mpc, bounds)  # Alg. 3 (or a baseline)
         self.state.time_mpc += time.perf_counter() - t0
         t_plan, z_before = self.state.t, self.state.z

@@ -100,6 +100,11 @@ class GPMap:
     cached fast-path weights ``alpha_``, ``Xs_train_``, ``inv_ls_``, ``amp_``, ``y_mean_``, ``y_std_``.
     """
 
+    amp_: float
+    inv_ls_: np.ndarray
+    noise_: float
+    _Kinv: np.ndarray | None
+
     def __init__(self, params: ModelParams):
         self.params = params
 
@@ -302,6 +307,8 @@ class ManipulationModel:
     """
 
     FORMAT = 2
+    forward_: GPMap
+    inverse_: GPMap
 
     def __init__(self, params: ModelParams):
         self.params = params
