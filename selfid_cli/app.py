@@ -9,6 +9,7 @@ saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,7 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
             "variant": cfg.variant, "seed": seed}
 
 
-def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: object) -> RunInfo:
+def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
     lp = cfg.algorithm.loop
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, alpha=lp.alpha, gamma=lp.gamma,

@@ -201,7 +201,7 @@ class CommandRun:
             return
         if r.model is None and not (plan.explore == 0 and len(r.dataset) >= 2):
             r.explore(plan.explore)
-        elif r.model is None or getattr(r.model, "n_points_", len(r.dataset)) < len(r.dataset):
+        elif r.model is None or self.recovered:  # no model yet, or points it was not fitted on
             r.fit()
         r.trace(plan.trajectory)
 

@@ -32,6 +32,7 @@ import numpy as np
 
 from selfid_cli import journal
 from selfid_cli.core.model import Dataset, ManipulationModel
+from selfid_cli.core.records import Phase
 from selfid_cli.errors import StorageError, UserError
 from selfid_cli.storage import (
     atomic_write_bytes,
@@ -266,7 +267,7 @@ class Session:
                 not len(U) == len(dZ) == len(phase):
             raise UserError(f"{where}: arrays of shapes U {U.shape}, dZ {dZ.shape}, phase ({len(phase)},) do not "
                             f"make a dataset of {C} controls and {dims}-D POM motions")
-        if not (np.all(np.isfinite(U)) and np.all(np.isfinite(dZ))) or set(phase) - {"explore", "adapt"}:
+        if not (np.all(np.isfinite(U)) and np.all(np.isfinite(dZ))) or set(phase) - {Phase.EXPLORE, Phase.ADAPT, Phase.MPC}:
             raise UserError(f"{where}: the dataset holds non-finite values or unknown phases")
         return Dataset(U, dZ, phase)
 

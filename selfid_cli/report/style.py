@@ -5,7 +5,7 @@ of objects, box plots, saving (PNG and PDF), and the two-panel figure of runs ag
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +60,7 @@ def count_labels(ax, positions, counts, color="0.3", prefix="n=") -> None:
                 clip_on=False)
 
 
-def boxes(ax, groups: list[list[float]], positions, color, width=0.35, label=None, counts: bool = True) -> None:
+def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None, counts: bool = True) -> None:
     """One box per group at its position, with its n above; an empty group keeps its place,
     drawn as nothing but its n=0."""
     if counts:
@@ -105,7 +105,7 @@ def level_panels(runs: list[Run], level: Callable[[Run], Any], panels: int = 2) 
     return LevelPanels(rs, level, levels, variants, variant_colors(variants), fig, tuple(axes))
 
 
-def unfinished_marks(ax, groups: list[list[float]], positions, color, label=None) -> None:
+def unfinished_marks(ax, groups: Sequence[Sequence[float]], positions, color, label=None) -> None:
     """The values of the traces that did not finish, as x marks beside the boxes of those that did."""
     xs = [x for x, g in zip(positions, groups) for _ in g]
     ys = [v for g in groups for v in g]

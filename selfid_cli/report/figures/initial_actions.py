@@ -46,8 +46,8 @@ def fig_initial(runs: list[Run], out: Path) -> InitialActionsFigure:
     series = {}
     for v in variants:
         cells = [panels.cell(v, n) for n in levels]
-        errs = [[r.error_mean() for r in c if r.finished and r.error_mean() is not None] for c in cells]
-        series[v] = InitialSeries(errs, [np.mean(e) if e else np.nan for e in errs],
+        errs = [[e for e in (r.error_mean() for r in c if r.finished) if e is not None] for c in cells]
+        series[v] = InitialSeries(errs, [float(np.mean(e)) if e else np.nan for e in errs],
                                   [[r.adapt_actions for r in c if r.finished] for c in cells],
                                   [[r.adapt_actions for r in c if not r.finished] for c in cells])
     a1, a2 = panels.axes

@@ -48,7 +48,7 @@ def _series(cells: list[list[Run]]) -> SigmaSeries:
     done = [[r.adapt_actions for r in c if r.finished] for c in cells]
     errs = [[r.error_mean() for r in c if r.finished and r.error_mean() is not None] for c in cells]
     return SigmaSeries(adapt_mean=[_mean(a) for a in done],
-                       adapt_sem=[np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0 for a in done],
+                       adapt_sem=[float(np.std(a, ddof=1) / np.sqrt(len(a))) if len(a) > 1 else 0.0 for a in done],
                        finished=[len(a) for a in done],
                        adapt_mean_unfinished=[_mean([r.adapt_actions for r in c if not r.finished]) for c in cells],
                        error_mean=[_mean(e) for e in errs],
