@@ -181,7 +181,8 @@ def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped
     """Run an experiment grid, each cell an ordinary session; resumable.
 
     Ctrl-C, SIGTERM or SIGHUP stop every cell in flight cleanly (recorded 'interrupted', run
-    again on the next sweep); the workers end with the sweep, even one killed outright.
+    again on the next sweep); the workers end with the sweep, even one killed outright. Exit 1
+    when a cell could not run (status error or failed).
     """
     from selfid_cli import sweep as sweep_mod
     if jobs != -1:
@@ -191,6 +192,8 @@ def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped
         out.print(line)
     if result.stopped_by is not None:
         raise typer.Exit(signals.exit_code(result.stopped_by))
+    if any(r["status"] in sweep_mod.BROKEN for r in result.results):
+        raise typer.Exit(1)  # a cell that could not run is no result: the summary names each
 
 
 @plant_app.command("check")

@@ -52,6 +52,7 @@ from selfid_cli.storage import atomic_write_json, writing
 __all__ = ["Cell", "Experiment", "cells", "load_experiment", "run_cell", "run_sweep", "summary_lines"]
 
 NOT_RUN = "not run"  # a cell the sweep did not start (it was stopped first)
+BROKEN = ("error", RunStatus.FAILED)  # cells that could not run: no outcome of the algorithm (exit 1)
 
 
 def _completed_run(folder: Path) -> dict | None:

@@ -50,6 +50,8 @@ FILES = {
                                             "bad.yaml:1: name: 'orange_cube' is the name of a shipped object"),
     "duplicate key in an object": ("object", "name: a\nname: b\nshape: {type: circle, diameter_mm: 40}\n",
                                    "bad.yaml:2: duplicate key 'name'"),
+    "an experiment whose config file is missing": ("experiment", "name: x\nout: {out}\nconfig: nope.yaml\ngrid:\n"
+                                                   "  initial: [6]\n", "bad.yaml:3: config: nope.yaml: file not found"),
     "far away from the palm": ("traj", "keypoints:\n  - [0, 3]\n  - [0, 6]\n  - [0, 9]\n",
                                "trajectory 'bad' leaves the reachable region of 'orange_cube'"),
 }
@@ -59,9 +61,10 @@ FILES = {
 def test_bad_files(case, tmp_path, cli):
     kind, text, needle = FILES[case]
     bad = tmp_path / "bad.yaml"
-    bad.write_text(text)
     s = tmp_path / "new"
+    bad.write_text(text.replace("{out}", str(s)))
     args = {"traj": ["trace", bad, "--session", s, "--create", "-q"],
+            "experiment": ["sweep", bad, "-q"],
             "config": ["trace", "square", "--session", s, "--create", "--config", bad, "-q"],
             "object": ["explore", "--session", s, "--object", bad, "-q"]}[kind]
     code, out, err = cli(*args)

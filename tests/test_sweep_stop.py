@@ -104,3 +104,16 @@ def test_a_stopped_sweep_records_its_cells_in_flight_as_interrupted(tmp_path, si
         time.sleep(0.1)
     assert not any(pid_alive(x["pid"]) for x in running)
     _rerun_completes(tmp_path, exp)
+
+
+def test_a_sweep_whose_cells_cannot_run_exits_1(toy, tmp_path, cli, monkeypatch):
+    from selfid_cli import sweep
+    exp, _ = _sweep_files(tmp_path, block_after=0)
+    exp.write_text(exp.read_text().replace("n_jobs: 2", "n_jobs: 1"))  # in this process
+
+    def broken(cell, experiment):
+        raise RuntimeError(f"cell {cell.name} cannot be planned")
+    monkeypatch.setattr(sweep, "_plan", broken)
+    code, out, err = cli("sweep", exp, "-q")
+    assert code == 1, out + err
+    assert out.count("error in ") == 3 and "cannot be planned" in out
