@@ -1,7 +1,7 @@
 """SIGTERM and SIGHUP during `selfid explore` and `selfid trace` on the simulated hand.
 
 Each case starts the command, waits until it is busy (explore: a random number of actions made,
-watched through the session's journal; trace: a random moment after its log appears), sends the
+watched through the session's journal; trace: a random number of MPC steps in its log), sends the
 signal and checks what the issue asks: exit 128 + n (143, 129), the run recorded 'interrupted',
 its log finished (the seeking MCAP reader opens it), the dataset saved in dataset.joblib with
 every action the log shows.
@@ -23,6 +23,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 
 from selfid_cli.journal import JOURNAL
+from selfid_cli.logread import LogError
 from selfid_cli.mcaplog import read_log
 from selfid_cli.session import Session
 
@@ -31,6 +32,14 @@ def _lines(path: Path) -> int:
     try:
         return path.read_bytes().count(b"\n")
     except FileNotFoundError:
+        return 0
+
+
+def _controls(log: Path) -> int:
+    """Controls in a log being written (none while it is not a log yet)."""
+    try:
+        return len(read_log(log).get("control", []))
+    except (OSError, LogError):
         return 0
 
 
@@ -46,9 +55,9 @@ def one(work: Path, command: str, sig: int, rnd: random.Random, k: int) -> tuple
         assert p.wait() == 0, p.communicate()
         proc = selfid("trace", "spiral", "--session", str(s))
         log = s / "runs" / "002-trace.mcap"
-        while not log.exists() and proc.poll() is None:
-            time.sleep(0.01)
-        time.sleep(rnd.uniform(0.3, 1.5))
+        target = rnd.randint(3, 30)  # MPC steps in the log (the spiral takes about 50): the trace is busy
+        while _controls(log) < target and proc.poll() is None:
+            time.sleep(0.005)
     else:
         proc = selfid("explore", "--session", str(s), "--initial", "40")
         target = rnd.randint(3, 35)

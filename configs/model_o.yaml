@@ -14,6 +14,7 @@ servos:
   profile_velocity_rpm: 30
   degrees_per_unit: 1.0       # one action unit = 1 degree of servo rotation (as in the simulator)
   max_step_units: 8.0         # a control never moves more than 8 degrees in one step
+  grasp_floor: 0.0           # stop (grasp_weak) below this servo load, fraction of force_limit (0: off; docs/hardware.md)
   start: close                # close to start_units while you hold the object in place
   start_units: [60.0, 60.0]
   close_time_s: 3.0

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hwfakes import SyntheticCamera, hand_servos, hw_yaml
 
-from selfid_cli.core.plant import PlantFault
+from selfid_cli.core.plant import GraspWeak, PlantFault
 from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
@@ -213,6 +213,21 @@ def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
     assert _released(emu)
 
 
+def test_a_weakening_grasp_stops_the_hand_before_it_is_lost(tmp_path, emu):
+    f = tmp_path / "hw.yaml"
+    text = hw_yaml(emu.port).replace("start_units: [40.0, 40.0]", "start_units: [85.0, 85.0]")  # in contact
+    f.write_text(text.replace("  max_step_units: 6.0\n", "  max_step_units: 6.0\n  grasp_floor: 0.05\n"))
+    cfg = load_hardware_config(str(f))
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        assert plant.status().grasp_margin > 0.05  # the start grasp squeezes the object
+        with pytest.raises(GraspWeak, match="servos.grasp_floor") as exc:
+            for _ in range(40):  # open the fingers, step by step
+                plant.execute(np.array([-6.0, 0.0]))
+        margin = plant.status().grasp_margin
+        assert margin is not None and margin < 0.05 and exc.value.status == "grasp_weak"
+    assert _released(emu)
+
+
 def test_lost_tag_stops_and_releases(hwcfg, emu):
     cam = SyntheticCamera(emu)
     with pytest.raises(PlantFault, match="tag lost"):
@@ -352,6 +367,7 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     assert code == 0, out + err
     assert "id   3 thumb         XM430-W210" in out and "tag 0 (tag36h11) in 5 of 5 frames" in out
     assert "control 0 (fingers) +3: POM moved" in out and "torque released" in out
+    assert "servo loads holding the start grasp: fingers 0.000, thumb 0.000" in out  # 40 units: not touching yet
     assert _released(emu)
     hw.write_text(hw_yaml(emu.port, baud=1000000))
     code, out, _ = cli("hardware", "check", "--config", hw)

@@ -117,6 +117,9 @@ def _jog(cfg, console, units: float = 3.0) -> bool:
     try:
         with HardwarePlant(cfg) as plant:
             z0 = plant.observe().z
+            loads = plant.status().loads
+            console.print(f"  servo loads holding the start grasp: fingers {loads[0]:.3f}, thumb {loads[1]:.3f} of the "
+                          f"force limit (servos.grasp_floor: {cfg.servos.grasp_floor:g})")
             for c, name in ((0, "fingers"), (1, "thumb")):
                 u = np.zeros(2)
                 u[c] = units

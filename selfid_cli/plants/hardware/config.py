@@ -42,6 +42,10 @@ class ServoConfig:
     profile_velocity_rpm: float = param(default=30.0, help="servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
     degrees_per_unit: float = param(default=1.0, help="one action unit is this many degrees of servo rotation", gt=0)
     max_step_units: float = param(default=8.0, help="largest increment of a control per step, action units (larger requests are clipped)", gt=0)
+    grasp_floor: float = param(
+        default=0.0, help="stop the run (status grasp_weak) when, after a step, the servos of a control load less than this "
+        "fraction of force_limit: the grasp is weakening (0: never; `selfid hardware check --jog` shows the loads a grasp "
+        "holds with)", ge=0, le=1)
     start: Literal["close", "present"] = param(
         default="close", help="start grasp: 'close' moves to start_units while the user holds the object in place; 'present' keeps where the servos are")
     start_units: tuple[float, float] = param(default=(60.0, 60.0), help="control targets of the start grasp, action units from the open end", ge=0)

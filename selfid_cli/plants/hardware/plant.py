@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from selfid_cli.core.plant import Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.core.plant import GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
@@ -191,6 +191,7 @@ class HardwarePlant(PlantBase):
         applied = new - self._targets
         self._targets = new
         self._move_to(new, self.cfg.servos.settle_timeout_s)
+        self._check_margin()
         obs = self.observe()  # fresh frames, taken after the motion settled
         return Observation(z=obs.z, z_true=None, targets=new.copy(), requested=u, applied=applied)
 
@@ -201,15 +202,30 @@ class HardwarePlant(PlantBase):
         lim = self.cfg.servos.max_step_units
         return np.maximum(self._lower - self._targets, -lim), np.minimum(self._upper - self._targets, lim)
 
-    def status(self) -> PlantStatus:
-        state = self._last_state or self.bus.read_state()
+    def _loads(self, state: dict) -> np.ndarray:
+        """The load of each control: its most loaded servo, fraction of the force limit (2,)."""
         loads = np.zeros(2)
         for c in (0, 1):
             vals = [self.bus.load_fraction(state[m.id][1]) for m in self.motors if m.control == c and m.id in state]
             loads[c] = max(vals) if vals else 0.0
+        return loads
+
+    def _check_margin(self) -> None:
+        """The grasp margin on the hand: the smaller control's servo load after the step."""
+        floor = self.cfg.servos.grasp_floor
+        if floor <= 0 or not self._last_state:
+            return
+        margin = float(self._loads(self._last_state).min())
+        if margin < floor:
+            raise GraspWeak(f"the grasp margin (servo load) fell to {margin:.3f} of the force limit, below its floor "
+                            f"of {floor:g} (servos.grasp_floor): stopped there, before the grasp is lost")
+
+    def status(self) -> PlantStatus:
+        state = self._last_state or self.bus.read_state()
+        loads = self._loads(state)
         return PlantStatus(targets=self._targets.copy(), lower=self._lower.copy(), upper=self._upper.copy(),
                            loads=loads, load_units="fraction", grasp_held=bool(np.all(loads > 0.05)),
-                           detail={"positions": {i: s[0] for i, s in state.items()}})
+                           grasp_margin=float(loads.min()), detail={"positions": {i: s[0] for i, s in state.items()}})
 
     def close(self) -> None:
         """Release torque on every servo, close the port and the camera. Safe to call twice.
