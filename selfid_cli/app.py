@@ -8,10 +8,13 @@ saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from pathlib import Path
 from typing import Any
 
 from selfid_cli import config as configmod
+from selfid_cli.core.controllers import CONTROLLER_KINDS, ControllerKind
 from selfid_cli.core.loop import split_initial
 from selfid_cli.errors import UserError
 from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
@@ -68,7 +71,19 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
 
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
-                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
+                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, controller=cfg.algorithm.controller.kind,
+                   gamma=cfg.algorithm.loop.gamma, **kw)
+
+
+def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> configmod.RunConfig:
+    """``cfg`` with the controller the command line asks for (None: the configuration's)."""
+    if controller is None:
+        return cfg
+    if controller not in CONTROLLER_KINDS:
+        raise UserError(f"--controller must be one of {', '.join(CONTROLLER_KINDS)}, got {controller!r}")
+    alg = cfg.algorithm
+    return dataclasses.replace(cfg, algorithm=dataclasses.replace(
+        alg, controller=dataclasses.replace(alg.controller, kind=typing.cast(ControllerKind, controller))))
 
 
 def _new_folder(session_dir: str, what: str) -> None:
@@ -101,7 +116,8 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
 
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
-               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "") -> RunPlan:
+               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
+               controller: str | None = None) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
@@ -113,7 +129,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
         raise UserError(f"--initial must be >= 0, got {initial}")
     if Session.exists(session_dir):
         session = Session.open(session_dir)
-        cfg = resolve_config(config, variant, backend, session)
+        cfg = _with_controller(resolve_config(config, variant, backend, session), controller)
         ref = _session_object(session, cfg, obj)
         session.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
                                  any_backend)
@@ -124,7 +140,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
             raise UserError(f"{session_dir}: no such session; explore first (selfid explore --session {session_dir}) "
                             "or pass --create to explore and trace in one run")
         _new_folder(session_dir, "with --create, --session")
-        cfg = resolve_config(config, variant, backend, None)
+        cfg = _with_controller(resolve_config(config, variant, backend, None), controller)
         ref = _check_object(cfg, obj)
         if initial < 2:
             raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
@@ -138,13 +154,13 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "") -> RunPlan:
+                  any_backend: bool = False, condition: str = "", controller: str | None = None) -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
     traj = load_trajectory(trajectory)
     _check_seed(seed)
     source = Session.open(source_dir)
-    cfg = resolve_config(config, variant, backend, source)
+    cfg = _with_controller(resolve_config(config, variant, backend, source), controller)
     ref = _check_object(cfg, obj)
     source.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
                             any_backend)
@@ -174,16 +190,17 @@ def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg =
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "") -> Outcome:
+          progress: Progress = no_progress, create: bool = False, condition: str = "",
+          controller: str | None = None) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition), progress)
+                              create, condition, controller), progress)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "") -> Outcome:
+             progress: Progress = no_progress, condition: str = "", controller: str | None = None) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition), progress)
+                                 any_backend, condition, controller), progress)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

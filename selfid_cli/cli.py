@@ -40,6 +40,8 @@ VariantOpt = typer.Option(None, "--variant", help="Algorithm preset: 'default' o
 BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default), 'hardware', or any registered backend.")
 SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (plant noise, exploration, MPC).")
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
+                             "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
 
 
 def _version(value: bool) -> None:
@@ -102,7 +104,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          quiet: bool = QuietOpt) -> None:
+          controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions).
@@ -110,7 +112,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
                                                               _backend(backend), seed, any_backend, progress=p,
-                                                              create=create))
+                                                              create=create, controller=controller))
     _finish(outcome)
 
 
@@ -122,11 +124,12 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             quiet: bool = QuietOpt) -> None:
+             controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 _backend(backend), seed, any_backend, progress=p))
+                                                                 _backend(backend), seed, any_backend, progress=p,
+                                                                 controller=controller))
     _finish(outcome)
 
 

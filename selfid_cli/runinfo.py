@@ -17,6 +17,8 @@ class RunInfo:
     initial: exploratory actions made in this run before tracing (0 when it used a model it was
         given); d and a: their split into random and density-chosen (Alg. 2).
     sigma: the MPC optimization scale the run used, action units.
+    gamma: the error that triggers a model update, mm.
+    controller: what chose the controls while tracing (mpc: Alg. 3; broyden, jacobian: baselines).
     condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions).
     model_points: points in the dataset behind the model the trace started with (0: none yet).
     For a transfer: the source session, its object, its dataset size and its model's sha256.
@@ -34,6 +36,8 @@ class RunInfo:
     d: int | None = None
     a: int | None = None
     sigma: float | None = None
+    controller: str = "mpc"
+    gamma: float | None = None
     trajectory: str | None = None
     trajectory_file: str | None = None
     model_from: str | None = None

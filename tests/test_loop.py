@@ -73,3 +73,16 @@ def test_same_seed_same_controls(variant):
     c = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=4)[1] if isinstance(x, ControlRecord)]
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c)))
+
+
+def test_what_the_plant_reports_is_logged_as_a_plant_event_at_its_step():
+    import dataclasses
+
+    class Knocked(LinearPlant):
+        def execute(self, u):
+            obs = super().execute(u)
+            return dataclasses.replace(obs, events=("knocked",)) if self.steps == 15 else obs
+
+    _, recs = _run(Knocked(noise=0.02))
+    evs = [x for x in recs if isinstance(x, EventRecord) and x.kind == "plant_event"]
+    assert [(e.t, e.message, e.data["step"]) for e in evs] == [(15, "knocked", 15)]

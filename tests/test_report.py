@@ -1,6 +1,10 @@
 """What a run was, read from its /run message: the RunInfo it carries, or, in logs written before
 RunInfo held the whole record, the /run fields and the configuration snapshot."""
 
+from pathlib import Path
+
+import numpy as np
+
 from selfid_cli.report.runs import run_info
 from selfid_cli.runinfo import RunInfo
 
@@ -25,3 +29,34 @@ def test_a_log_from_before_run_info_takes_sigma_from_its_configuration():
 def test_a_log_without_sigma_anywhere_reports_none():
     info = run_info({"command": "explore", "variant": "default", "seed": 0, "info": {"object": "apple"}})
     assert info.sigma is None and info.command == "explore"
+
+
+def _disturbed_run(errors, error_t, at, phases, gamma=2.0, variant="default"):
+    from selfid_cli.report.runs import Run
+    n = len(phases)
+    return Run(path=Path("x.mcap"), command="trace", variant=variant, seed=0, object="apple", trajectory="square",
+               initial=0, sigma=0.1, source_object=None, status="finished", complete=True, keypoints=None,
+               start=None, z=np.zeros((n + 1, 2)), phases=phases, U=np.zeros((n, 2)), errors=np.array(errors),
+               error_t=np.array(error_t), errors_true=np.array(errors), reached=1, total=1, gamma=gamma,
+               disturbed_at=[at])
+
+
+def test_recovery_from_a_disturbance_counts_steps_and_adapting_actions(tmp_path):
+    from selfid_cli.report.figures.disturbance import fig_disturbance, recovery
+    # actions 0-19 explore; MPC steps follow actions 20..; the bump after action 22
+    phases = ["explore"] * 20 + ["mpc", "mpc", "mpc", "adapt", "adapt", "mpc", "mpc", "mpc"]
+    errs, ts = [0.1, 0.2, 2.5, 1.0, 0.2, 0.1], [21, 22, 23, 26, 27, 28]
+    r = _disturbed_run(errs, ts, 22, phases)
+    rec = recovery(r)
+    assert rec.before_mm == 0.1 and rec.peak_mm == 2.5 and rec.updates_triggered
+    assert rec.steps == 3 and rec.adapt == 2  # over gamma at the 2nd step after, back under at the 3rd
+    calm = recovery(_disturbed_run([0.1, 0.2, 0.9, 0.3], [21, 22, 23, 24], 22, phases[:24]))
+    assert calm.steps == 0 and calm.adapt == 0 and not calm.updates_triggered
+    never = recovery(_disturbed_run([0.1, 0.2, 2.5, 3.0], [21, 22, 23, 24], 22, phases[:24]))
+    assert never.steps is None
+    drawn = fig_disturbance([r, _disturbed_run(errs, ts, 22, phases, variant="paper")], tmp_path)
+    assert [row["variant"] for row in drawn.rows] == ["default", "paper"]
+    assert drawn.rows[0]["steps_to_recover_median"] == 3.0
+    k = list(drawn.steps).index(0)  # step 0: the first MPC step after the event (its error 0.2)
+    assert drawn.median["default"][k] == 0.2 and drawn.median["default"][k - 1] == 0.1
+    assert (tmp_path / "disturbance.png").exists() and "| default | 1 | 1 | 1 | 1 |" in (tmp_path / "disturbance.md").read_text()

@@ -100,9 +100,12 @@ def test_a_bump_displaces_the_object_at_its_step(base):
     cfg = only(base, events=[Event(at_step=2, bump=Bump(dy_mm=1.5, dtheta_deg=5.0))])
     p, q = plant(cfg), plant(only(base))
     for k in range(3):
-        zp, zq = p.execute(np.zeros(2)).z_true, q.execute(np.zeros(2)).z_true
-        moved = np.linalg.norm((zp - zq)[:2])
+        op, oq = p.execute(np.zeros(2)), q.execute(np.zeros(2))
+        moved = np.linalg.norm((op.z_true - oq.z_true)[:2])
         assert (moved < 1e-6) if k == 0 else (moved > 1.0)
+        # the plant says so in the step's observation, which the loop logs as a plant_event
+        assert op.events == (("after action 2: bump dx 0 mm, dy 1.5 mm, dtheta 5 deg",) if k == 1 else ())
+        assert oq.events == ()
     with pytest.raises(ValueError, match="exactly one of"):
         Event(at_step=1)
 

@@ -20,6 +20,7 @@ headroom. Units: mm and action units; W is the segment's waypoints (M, D).
 from __future__ import annotations
 
 import dataclasses
+import typing
 from typing import Literal, Protocol
 
 import numpy as np
@@ -29,12 +30,15 @@ from selfid_cli.core.mpc import Model, MPCParams, mpc_step
 from selfid_cli.core.params import param, params
 from selfid_cli.core.trajectory import nearest_waypoint
 
+ControllerKind = Literal["mpc", "broyden", "jacobian"]
+CONTROLLER_KINDS: tuple[str, ...] = typing.get_args(ControllerKind)
+
 
 @params
 class ControllerParams:
     """Which controller turns the model into controls, and the baselines' settings."""
 
-    kind: Literal["mpc", "broyden", "jacobian"] = param(
+    kind: ControllerKind = param(
         default="mpc", help="mpc (Alg. 3, the paper's), broyden (Broyden-updated Jacobian), jacobian (windowed affine fit)")
     lookahead: int = param(default=2, help="broyden, jacobian: aim at the waypoint this far past the nearest one", ge=1)
     damping: float = param(default=0.02, help="broyden, jacobian: damped least squares, lambda^2 in mm^2", ge=0)

@@ -172,6 +172,8 @@ class Runner:
         self.state.z, self.state.z_true = obs.z, obs.z_true
         self.state.z_start = obs.z.copy()
         self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
+        for what in obs.events:  # e.g. a scripted disturbance: the report lines errors up on it
+            self.event(EventKind.PLANT_EVENT, what, step=self.state.t)
         return obs
 
     def _execute(self, u: np.ndarray, phase: Phase) -> Observation:
@@ -183,6 +185,8 @@ class Runner:
         self.state.t += 1
         self.state.z, self.state.z_true = obs.z, obs.z_true
         self.sink(ObservationRecord(self.state.t, obs.z, obs.z_true))
+        for what in obs.events:  # e.g. a scripted disturbance: the report lines errors up on it
+            self.event(EventKind.PLANT_EVENT, what, step=self.state.t)
         return obs
 
     def _explore_one(self, u: np.ndarray, phase: Phase) -> None:

@@ -32,6 +32,8 @@ class Observation:
         from ``z``; used only for evaluation and logs.
     targets: actuator targets after the step (C,), action units, after clipping and quantization.
     requested: the increment asked for (C,); applied: the increment actually applied (C,).
+    events: what happened to the plant during the step besides the control (e.g. a scripted
+        bump in the simulation), one line each; the loop logs each as a ``plant_event``.
     """
 
     z: np.ndarray
@@ -39,6 +41,7 @@ class Observation:
     targets: np.ndarray
     requested: np.ndarray | None = None
     applied: np.ndarray | None = None
+    events: tuple[str, ...] = ()
 
     @property
     def clipped(self) -> bool:

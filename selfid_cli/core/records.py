@@ -51,6 +51,7 @@ class EventKind(enum.StrEnum):
     TRACE_FINISHED = "trace_finished"
     TRACE_FAILED = "trace_failed"
     INTERRUPTED = "interrupted"
+    PLANT_EVENT = "plant_event"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,9 +43,12 @@ class Run:
     phases: list[str]                 # Phase of action i (z[i] -> z[i+1])
     U: np.ndarray                     # (n, C) requested controls
     errors: np.ndarray                # per MPC step, mm
+    error_t: np.ndarray               # the action count at each of them (the step it follows)
     errors_true: np.ndarray
     reached: int
     total: int
+    gamma: float | None = None        # the update threshold, mm (None in older logs)
+    disturbed_at: list[int] = dataclasses.field(default_factory=list)  # actions after which the plant reported an event
 
     @property
     def explore_actions(self) -> int:
@@ -126,6 +129,7 @@ def load_run(path: Path) -> Run | None:
     U = np.array([c["u"] for c in controls][: len(phases)]) if phases else np.zeros((0, 2))
     refs = data.get("reference", [])
     errors = np.array([r["error_mm"] for r in refs], dtype=float)
+    error_t = np.array([r["t"] for r in refs], dtype=int)
     errors_true = np.array([np.nan if r.get("error_true_mm") is None else r["error_true_mm"] for r in refs], dtype=float)
     events = data.get("event", [])
     started = next((e for e in events if e["kind"] == EventKind.TRACE_STARTED), None)
@@ -134,12 +138,16 @@ def load_run(path: Path) -> Run | None:
     reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
-    variant = f"{info.variant}@{info.condition}" if info.condition else info.variant
+    # and so does a baseline controller: default+broyden@hardware
+    variant = info.variant if info.controller == "mpc" else f"{info.variant}+{info.controller}"
+    variant = f"{variant}@{info.condition}" if info.condition else variant
     return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
-               keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,
-               reached=reached, total=0 if keypoints is None else len(keypoints))
+               keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, error_t=error_t,
+               errors_true=errors_true, reached=reached, total=0 if keypoints is None else len(keypoints),
+               gamma=info.gamma, disturbed_at=[int(e["data"]["step"]) for e in events
+                                               if e["kind"] == EventKind.PLANT_EVENT])
 
 
 def find_logs(inputs: list[str]) -> list[Path]:

@@ -211,28 +211,33 @@ class SimPlant(PlantBase):
         self._apply_targets()
         self._settle()
         self._steps += 1
-        for ev in self._events.get(self._steps, ()):
-            self._apply_event(ev)
+        happened = tuple(self._apply_event(ev) for ev in self._events.get(self._steps, ()))
         self._check_grasp()
         obs = self.observe()
-        return dataclasses.replace(obs, requested=u, applied=applied)
+        return dataclasses.replace(obs, requested=u, applied=applied, events=happened)
 
-    def _apply_event(self, ev: Event) -> None:
-        """A scripted disturbance, then the hand settles (sim.events)."""
+    def _apply_event(self, ev: Event) -> str:
+        """A scripted disturbance, then the hand settles (sim.events); returns what it was."""
         m, d = self.model, self.data
+        what = f"after action {ev.at_step}: "
         if ev.bump is not None:
+            b = ev.bump
+            what += f"bump dx {b.dx_mm:g} mm, dy {b.dy_mm:g} mm, dtheta {b.dtheta_deg:g} deg"
             for joint, delta in (("obj_x", ev.bump.dx_mm / 1000.0), ("obj_y", ev.bump.dy_mm / 1000.0),
                                  ("obj_rot", math.radians(ev.bump.dtheta_deg))):
                 d.qpos[m.joint(joint).qposadr[0]] += delta
             mujoco.mj_forward(m, d)
         elif ev.friction_scale is not None:
+            what += f"object friction x {ev.friction_scale:g}"
             for g in range(m.ngeom):
                 if m.geom_bodyid[g] == self._obj_body:
                     m.geom_friction[g, 0] *= ev.friction_scale
         elif ev.spring_scale is not None:
+            what += f"finger springs x {ev.spring_scale:g}"
             for name in ("A1", "A2", "B1", "B2"):
                 m.jnt_stiffness[m.joint(name).id] *= ev.spring_scale
         self._settle(cap=5 * self.cfg.physics.max_settle_steps)
+        return what
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self._lower.copy(), self._upper.copy()

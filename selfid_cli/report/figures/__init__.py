@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
 
+from selfid_cli.report.figures.disturbance import fig_disturbance
 from selfid_cli.report.figures.initial_actions import fig_initial
 from selfid_cli.report.figures.overlays import fig_overlays
 from selfid_cli.report.figures.sigma import fig_sigma
@@ -20,4 +21,5 @@ class Drawn(Protocol):
     paths: list[Path]
 
 
-FIGURES: list[Callable[[list[Run], Path], Drawn]] = [fig_overlays, fig_initial, fig_sigma, fig_transfer]
+FIGURES: list[Callable[[list[Run], Path], Drawn]] = [fig_overlays, fig_initial, fig_sigma, fig_transfer,
+                                                              fig_disturbance]
