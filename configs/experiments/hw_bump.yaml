@@ -9,7 +9,7 @@ config: configs/scenarios/bump.yaml
 grid:
   variant: [default, paper]
   object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
-  trajectory: [triangle, square, pi, spiral]
+  trajectory: [square, spiral]
   initial: [20]
   sigma: [0.1]
   repeats: 1

@@ -20,7 +20,7 @@ conditions:
   hw-online-forget: {sim: {profile: hardware}, algorithm: {learning: {online: true, forget: true}}}
   hw-uncertainty: {sim: {profile: hardware}, algorithm: {mpc: {uncertainty_weight: 1.0}}}
 grid:
-  condition: [ideal, ideal-broyden, ideal-jacobian, hw, hw-broyden, hw-jacobian, hw-online, hw-online-forget, hw-uncertainty]
+  condition: [hw, hw-broyden, hw-jacobian, ideal, ideal-broyden, ideal-jacobian, hw-online, hw-online-forget, hw-uncertainty]
   variant: [default, paper]
   object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
   trajectory: [square, spiral]
