@@ -68,9 +68,13 @@ def test_grasp_lost_ends_the_trace_with_its_status():
 
 @pytest.mark.parametrize("variant", ["default", "paper"])
 def test_same_seed_same_controls(variant):
-    a = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=3)[1] if isinstance(x, ControlRecord)]
-    b = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=3)[1] if isinstance(x, ControlRecord)]
-    c = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=4)[1] if isinstance(x, ControlRecord)]
+    # two keypoints: the paper variant adapts often, and each update refits on a growing dataset
+    short = Trajectory("short", SQUARE.keypoints[:3])
+
+    def controls(seed):
+        return [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=seed, traj=short)[1]
+                if isinstance(x, ControlRecord)]
+    a, b, c = controls(3), controls(3), controls(4)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c)))
 
