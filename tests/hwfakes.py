@@ -1,5 +1,11 @@
 """Test doubles for the hardware backend: emulated servos (the package's emulator) and a
-synthetic camera whose frames show a real tag36h11 where the emulated fingers put it."""
+synthetic camera whose frames show a real tag36h11 where the emulated fingers put it; the
+fixtures the hardware test files share (``emu``, ``hwcfg``) and helpers that wait for the
+emulated state instead of sleeping."""
+
+import os
+import subprocess
+import sys
 
 import numpy as np
 
@@ -12,6 +18,63 @@ def hand_servos():
     """The four servos of a Model O: 0 abduction, 1 and 2 fingers, 3 thumb (ticks)."""
     return [EmulatedServo(0, position=20.0), EmulatedServo(1, position=1200.0, contact_at=1750.0),
             EmulatedServo(2, position=900.0, contact_at=1400.0), EmulatedServo(3, position=1400.0, contact_at=1950.0)]
+
+
+# the SDK's reply timeout in the tests: dynamixel-sdk sizes it from the USB latency timer (16 ms:
+# about 34 ms for a short reply). The emulator answers in well under 1 ms, but it is a process on a
+# shared 2-core machine: give the scheduler slack so a rare descheduling is not a test failure.
+LATENCY_TIMER = 100
+LATE_S = 0.3  # past every timeout the SDK computes with LATENCY_TIMER 100 (205-224 ms), within the next one
+
+
+def emulator(monkeypatch):
+    """The ``emu`` fixture of the hardware test files: the hand's four servos, the tests' timeout."""
+    monkeypatch.setattr("dynamixel_sdk.port_handler.LATENCY_TIMER", LATENCY_TIMER)
+    with Protocol2Emulator(hand_servos()) as e:
+        yield e
+
+
+def config_for(tmp_path, emu):
+    """The ``hwcfg`` fixture: the hardware config of hw_yaml on the emulator's port."""
+    from selfid_cli.plants.hardware.config import load_hardware_config
+    f = tmp_path / "hw.yaml"
+    f.write_text(hw_yaml(emu.port))
+    return load_hardware_config(str(f))
+
+
+def released(emu) -> bool:
+    """Torque off on every servo. A confirmed write is published before its status packet, the
+    broadcast that ends torque_off a cycle later: wait for it rather than sleep."""
+    emu.wait_until(lambda: not any(v.torque for v in emu.servos.values()), what="torque off on every servo")
+    return True
+
+
+def selfid_process(*args: str, **kw) -> subprocess.Popen:
+    """`selfid ARGS` in a subprocess with the tests' SDK reply timeout."""
+    code = (f"import sys, dynamixel_sdk.port_handler as ph; ph.LATENCY_TIMER = {LATENCY_TIMER}; "
+            "from selfid_cli.cli import main; main(sys.argv[1:])")
+    return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ}, **kw)
+
+
+def tag_frames(folder, count: int = 400):
+    """A folder of frames of tag 0 jittering by 0.5 mm at 0.3 m (for `camera.source` of a subprocess)."""
+    import cv2
+    folder.mkdir(parents=True, exist_ok=True)
+    K6 = np.array([[600.0, 0, 320.0], [0, 600.0, 240.0], [0, 0, 1.0]])
+    for k in range(count):
+        t = np.array([0.0005 * np.sin(k), 0.0005 * np.cos(k), 0.3])
+        cv2.imwrite(str(folder / f"f{k:04d}.png"),
+                    tagrender.render(0, 0.03, K6, tagrender.rotation(), t, 640, 480, supersample=1))
+    return folder
+
+
+def controls_logged(log) -> int:
+    from selfid_cli.mcaplog import read_log
+    try:
+        return len(read_log(log).get("control", [])) if log.exists() else 0
+    except Exception:  # being written: not yet readable
+        return 0
 
 
 def hw_yaml(port: str, baud: int = 57600, start: str = "close") -> str:
@@ -49,17 +112,22 @@ tracker:
 
 class SyntheticCamera:
     """Frames of tag 0 (30 mm) at 0.3 m whose position follows the emulated servos (a made-up but smooth,
-    nonlinear hand: fingers minus thumb moves it sideways, their sum toward the palm)."""
+    nonlinear hand: fingers minus thumb moves it sideways, their sum toward the palm).
+    ``stuck``: the tag stays where it started whatever the servos do (stuck to the table), the
+    frames as noisy as ever; ``frozen``: the same frame every time (a frozen camera)."""
 
     description = "synthetic camera"
 
-    def __init__(self, emu: Protocol2Emulator):
+    def __init__(self, emu: Protocol2Emulator, stuck: bool = False, frozen: bool = False):
         self.emu = emu
         self.cam = CameraConfig(width=640, height=480, fx=600.0, fy=600.0, cx=320.0, cy=240.0)  # as in hw_yaml
         self.K = np.array([[self.cam.fx, 0, self.cam.cx], [0, self.cam.fy, self.cam.cy], [0, 0, 1.0]])
         self.visible = True  # a test hides the tag by setting it False
         self.frames = 0
         self.rng = np.random.default_rng(0)
+        self.stuck, self.frozen = stuck, frozen
+        self._first_pose = None
+        self._frame = None
 
     def pose(self):
         with self.emu.lock:
@@ -72,11 +140,17 @@ class SyntheticCamera:
 
     def read(self):
         self.frames += 1
+        if self.frozen and self._frame is not None:
+            return self._frame.copy()
         R, t = self.pose()
+        if self.stuck:
+            self._first_pose = self._first_pose or (R, t)
+            R, t = self._first_pose
         if not self.visible:
             t = t + np.array([1.0, 0.0, 0.0])  # far out of view
-        return tagrender.render(0, 0.03, self.K, R, t, self.cam.width, self.cam.height,
-                                noise_std=1.0, rng=self.rng)
+        self._frame = tagrender.render(0, 0.03, self.K, R, t, self.cam.width, self.cam.height,
+                                       noise_std=1.0, rng=self.rng)
+        return self._frame
 
     def close(self):
         pass

@@ -8,16 +8,18 @@ No fixed sleeps: the emulator runs in its own process, so a test waits for the s
 import dataclasses
 import struct
 
+import hwfakes
 import numpy as np
 import pytest
+from hwfakes import SyntheticCamera, hw_yaml
+from hwfakes import released as _released
 
-from hwfakes import SyntheticCamera, hand_servos, hw_yaml
-from selfid_cli.errors import UserError
 from selfid_cli.core.plant import PlantFault
+from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig, load_hardware_config
-from selfid_cli.plants.hardware.emulator import Instruction, Protocol2Emulator, StatusError, crc16, packet, stuff, unstuff
+from selfid_cli.plants.hardware.emulator import Instruction, StatusError, crc16, packet, stuff, unstuff
 from selfid_cli.plants.hardware.plant import HardwarePlant
 from selfid_cli.plants.hardware.tracker import TagTracker
 
@@ -26,19 +28,12 @@ dxl = pytest.importorskip("dynamixel_sdk")
 
 @pytest.fixture
 def emu(monkeypatch):
-    # dynamixel-sdk sizes its reply timeout from the USB latency timer (16 ms: about 34 ms for a
-    # short reply). The emulator answers in well under 1 ms, but it is a process on a shared
-    # 2-core machine: give the scheduler slack so a rare descheduling is not a test failure.
-    monkeypatch.setattr("dynamixel_sdk.port_handler.LATENCY_TIMER", 100)
-    with Protocol2Emulator(hand_servos()) as e:
-        yield e
+    yield from hwfakes.emulator(monkeypatch)
 
 
 @pytest.fixture
 def hwcfg(tmp_path, emu):
-    f = tmp_path / "hw.yaml"
-    f.write_text(hw_yaml(emu.port))
-    return load_hardware_config(str(f))
+    return hwfakes.config_for(tmp_path, emu)
 
 
 def _sdk(port, baud=57600):
@@ -57,13 +52,6 @@ def _read_reply(emu, port, n: int) -> bytes:
 def _still(emu) -> None:
     """Wait until no emulated servo moves (its motion profile has ended)."""
     emu.wait_until(lambda: not any(v.moving for v in emu.servos.values()), what="the servos to stop")
-
-
-def _released(emu) -> bool:
-    """Torque off on every servo. A confirmed write is published before its status packet, the
-    broadcast that ends torque_off a cycle later: wait for it rather than sleep."""
-    emu.wait_until(lambda: not any(v.torque for v in emu.servos.values()), what="torque off on every servo")
-    return True
 
 
 # -- the emulator, byte level, through dynamixel-sdk --------------------------------------------

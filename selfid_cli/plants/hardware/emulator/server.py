@@ -1,41 +1,18 @@
-"""The emulator process behind a pseudo-terminal (``Protocol2Emulator``, ``_serve``, ``_Bus``)
-and the test's view of its servos through shared memory (``ServoView``)."""
+"""The emulator process behind a pseudo-terminal (``Protocol2Emulator``, ``_serve``) and the
+test's view of its servos through shared memory (``ServoView``); the servos' line is in ``line``."""
 
 from __future__ import annotations
 
-import enum
 import os
 import select
-import struct
-import termios
 import time
 import tty
+from typing import Any
 
-from selfid_cli.plants.hardware.control_tables import XM430
-from selfid_cli.plants.hardware.emulator.packets import (ALERT, BROADCAST, HEADER, Instruction, StatusError, crc16,
-                                                         packet, unstuff)
+from selfid_cli.plants.hardware.emulator.faults import FaultInjector, FaultPlan
+from selfid_cli.plants.hardware.emulator.line import _APPLIED, _REQUESTED, _SLOTS, Line, _Slot
+from selfid_cli.plants.hardware.emulator.packets import HEADER
 from selfid_cli.plants.hardware.emulator.servo import EmulatedServo
-
-_BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000, 4500000)  # the XM430's
-_TERMIOS_SPEED = {getattr(termios, f"B{b}"): b for b in _BAUD_RATES if hasattr(termios, f"B{b}")}
-
-
-class _Slot(enum.IntEnum):
-    """The doubles each servo has in shared memory; two counters follow the last servo's."""
-
-    POSITION = 0        # published by the emulator at each cycle: present position, ticks
-    TORQUE = 1          # published: 1.0 while torque is on
-    MOVING = 2          # published: 1.0 while it moves or its motion profile runs
-    HARDWARE_ERROR = 3  # set by the test: Hardware Error Status bits
-    MODEL_NUMBER = 4    # set by the test
-    SET_POSITION = 5    # set by the test: a position to jump to, ticks ...
-    SET_PENDING = 6     # ... 1.0 until the emulator has taken it
-
-
-_SLOTS = len(_Slot)
-# settings requested by the test / applied by the emulator, counted: the emulator copies the first
-# to the second in the same locked cycle that takes the settings, so applied >= n means the n-th is in effect
-_REQUESTED, _APPLIED = 0, 1
 
 
 class ServoView:
@@ -49,7 +26,7 @@ class ServoView:
     ``Protocol2Emulator.lock``: the emulator could not take it).
     """
 
-    def __init__(self, emu: "Protocol2Emulator", index: int):
+    def __init__(self, emu: Protocol2Emulator, index: int):
         self._emu = emu
         self._i = index * _SLOTS
 
@@ -100,32 +77,46 @@ class Protocol2Emulator:
     real servo would never be delayed. ``servos[id]`` reads and sets their state through shared
     memory (``ServoView``); ``wait_until`` waits for a state the emulator reaches in its own time
     (a motion to end, a packet to be logged); ``log`` holds the packets received ("rx") and sent
-    ("tx") so far.
+    ("tx") so far, and each fault injected ("fault": (request index, servo id, fault)).
+
+    ``faults`` (a ``FaultPlan``, changed while running with ``set_faults``) drops, corrupts,
+    truncates or delays status packets. ``audit`` also logs every status packet as it was meant
+    to be sent ("reply": (request index, servo id, error byte, parameter bytes, fault or None)),
+    the index counting the packets received from 0, so a test can check each value the backend
+    took against the registers it came from. ``log_packets=False`` leaves "rx" and "tx" out (a
+    long soak). Two servos given the same id both answer, and their status packets collide on
+    the line (the bytes of both, ANDed, as on a real half-duplex bus): garbage.
     """
 
-    def __init__(self, servos: list[EmulatedServo], baud: int = 57600, check_baud: bool = True):
+    def __init__(self, servos: list[EmulatedServo], baud: int = 57600, check_baud: bool = True,
+                 faults: FaultPlan | None = None, audit: bool = False, log_packets: bool = True):
         import multiprocessing as mp
         self._ctx = mp.get_context("fork")
         self._initial = servos
         self.baud = baud
         self.check_baud = check_baud
+        self.faults = faults or FaultPlan()
+        self.audit = audit
+        self.log_packets = log_packets
+        self._plans_rx, self._plans_tx = self._ctx.Pipe(duplex=False)
         self._shared = self._ctx.Array("d", _SLOTS * len(servos) + 2)
         self.lock = self._shared.get_lock()
         self._counters = _SLOTS * len(servos)  # where _REQUESTED and _APPLIED are
-        self._order = [s.id for s in servos]
         for k, s in enumerate(servos):
             self._shared[k * _SLOTS + _Slot.POSITION] = s.position
             self._shared[k * _SLOTS + _Slot.MODEL_NUMBER] = s.model_number
-        self.servos = {s.id: ServoView(self, k) for k, s in enumerate(servos)}
+        self.servos: dict[int, ServoView] = {}
+        for k, s in enumerate(servos):
+            self.servos.setdefault(s.id, ServoView(self, k))  # a duplicated id: the view of the first
         self._log_q = self._ctx.Queue()
-        self._log: list[tuple[str, bytes]] = []
+        self._log: list[tuple[str, Any]] = []
         self._stop = self._ctx.Event()
         self._ready = self._ctx.Event()
         self._proc = None
         self.port = ""
 
     @property
-    def log(self) -> list[tuple[str, bytes]]:
+    def log(self) -> list[tuple[str, Any]]:
         """The packets logged so far (the emulator's queue delivers them a little later than the
         bytes on the line: wait for one with ``wait_until``)."""
         import queue
@@ -147,6 +138,30 @@ class Protocol2Emulator:
                 raise TimeoutError(f"waited {timeout:g} s for {what}")
             time.sleep(0.001)
 
+    def set_faults(self, plan: FaultPlan) -> None:
+        """Fault the status packets from now on as ``plan`` says; returns once the emulator
+        process has taken it (the next packet it answers is under the new plan)."""
+        self.faults = plan
+        if self._proc is None:
+            return  # taken at start
+        self._plans_tx.send(plan)  # in the pipe before the setting is counted: taken in that same cycle
+        self._apply(0, {})
+
+    def take_log(self) -> list[tuple[str, Any]]:
+        """The entries logged since the last call, handed over and not kept (a long soak; the
+        entries taken this way are not in ``log``)."""
+        import queue
+        out = []
+        while True:
+            try:
+                out.append(self._log_q.get_nowait())
+            except queue.Empty:
+                return out
+
+    def fault_log(self) -> list[tuple[int, int, str]]:
+        """The faults injected so far: (request index, servo id, fault)."""
+        return [entry for kind, entry in self.log if kind == "fault"]
+
     def _apply(self, offset: int, values: dict[_Slot, float]) -> None:
         """Write settings of the servo at ``offset``; return once the emulator has applied them
         (at once before start: the emulator takes them as it starts)."""
@@ -159,7 +174,7 @@ class Protocol2Emulator:
         if self._proc is not None:
             self.wait_until(lambda: shared[counters + _APPLIED] >= requested, what="the emulator to apply a setting")
 
-    def __enter__(self) -> "Protocol2Emulator":
+    def __enter__(self) -> Protocol2Emulator:
         self.start()
         return self
 
@@ -174,8 +189,9 @@ class Protocol2Emulator:
         self._stop.clear()
         self._ready.clear()
         self._proc = self._ctx.Process(target=_serve, name="dxl-emulator", daemon=True,
-                                       args=(master, slave, self._initial, self._shared, self._order, self.baud,
-                                             self.check_baud, self._stop, self._log_q, self._ready))
+                                       args=(master, slave, self._initial, self._shared, self.baud, self.check_baud,
+                                             self._stop, self._log_q, self._ready, self.faults, self._plans_rx,
+                                             (self.audit, self.log_packets)))
         self._proc.start()
         self._master, self._slave = master, slave
         if not self._ready.wait(timeout=10):  # the servos answer from the first packet on
@@ -196,15 +212,16 @@ class Protocol2Emulator:
                 pass
 
 
-def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q, ready) -> None:
+def _serve(master, slave, servos, shared, baud, check_baud, stop, log_q, ready, faults, plans, logging) -> None:
     """The emulator process: answer packets on ``master``, move the servos, mirror their state."""
     import gc
     # a forked child inherits the parent's whole heap: a full garbage collection would walk it
     # (tens of ms, copying pages) and delay an answer past the SDK's timeout, as no servo would
     gc.freeze()
     gc.disable()
-    bus = _Bus({s.id: s for s in servos}, master, slave, baud, check_baud, log_q, shared, order)
+    bus = Line(servos, master, slave, baud, check_baud, log_q, shared, FaultInjector(faults), plans, *logging)
     buf = bytearray()
+    received = 0  # packets received so far: the request index of the audit log
     bus.exchange(0.0)  # the settings made before start are in effect from the first packet on
     last = time.monotonic()
     ready.set()
@@ -233,115 +250,11 @@ def _serve(master, slave, servos, shared, order, baud, check_baud, stop, log_q, 
                 break
             pkt = bytes(buf[:total])
             del buf[:total]
-            log_q.put(("rx", pkt))
+            if bus.log_packets:
+                log_q.put(("rx", pkt))
+            bus.request = received
+            received += 1
             if bus.baud_ok():
                 bus.handle(pkt)
 
 
-class _Bus:
-    """The servos on one line: packet handling (inside the emulator process)."""
-
-    def __init__(self, servos: dict, master: int, slave: int, baud: int, check_baud: bool, log_q, shared, order):
-        self.servos = servos
-        self.master = master
-        self.slave = slave
-        self.baud = baud
-        self.check_baud = check_baud
-        self.log_q = log_q
-        self.shared = shared
-        self.order = order
-
-    def exchange(self, dt: float) -> None:
-        """Take the test's settings from shared memory, move the servos by dt (s), publish their
-        state, and count the settings as applied -- all in one locked step."""
-        shared = self.shared
-        with shared.get_lock():
-            for k, sid in enumerate(self.order):
-                s = self.servos[sid]
-                base = k * _SLOTS
-                if shared[base + _Slot.SET_PENDING] == 1.0:
-                    s.position = shared[base + _Slot.SET_POSITION]
-                    shared[base + _Slot.SET_PENDING] = 0.0
-                s.hardware_error = int(shared[base + _Slot.HARDWARE_ERROR])
-                s.model_number = int(shared[base + _Slot.MODEL_NUMBER])
-                if dt > 0:
-                    s.advance(dt)
-                shared[base + _Slot.POSITION] = s.position
-                shared[base + _Slot.TORQUE] = 1.0 if s.torque else 0.0
-                shared[base + _Slot.MOVING] = 1.0 if s.moving else 0.0
-            counters = len(self.order) * _SLOTS
-            shared[counters + _APPLIED] = shared[counters + _REQUESTED]
-
-    def baud_ok(self) -> bool:
-        if not self.check_baud:
-            return True
-        try:
-            speed = termios.tcgetattr(self.slave)[5]
-        except termios.error:
-            return True
-        return _TERMIOS_SPEED.get(speed, None) == self.baud
-
-    def send(self, data: bytes) -> None:
-        self.log_q.put(("tx", data))
-        os.write(self.master, data)
-
-    def status(self, servo: EmulatedServo, error: StatusError, params: bytes = b"") -> None:
-        alert = ALERT if servo.hardware_error else 0
-        self.exchange(0.0)  # what the test reads is up to date before the answer arrives
-        self.send(packet(servo.id, Instruction.STATUS, bytes([error | alert]) + params))
-
-    def handle(self, pkt: bytes) -> None:
-        sid = pkt[4]
-        crc_ok = crc16(pkt[:-2]) == struct.unpack("<H", pkt[-2:])[0]
-        body = unstuff(pkt[7:-2])
-        servo = self.servos.get(sid)
-        if not crc_ok:
-            if servo is not None:
-                self.status(servo, StatusError.CRC)
-            return
-        inst, params = body[0], body[1:]
-        if inst == Instruction.PING:
-            targets = [servo] if servo else (list(self.servos.values()) if sid == BROADCAST else [])
-            for s in targets:
-                self.status(s, StatusError.NONE, struct.pack("<HB", s.model_number, s.read(*XM430.reg("firmware_version"))[0]))
-            return
-        if inst == Instruction.SYNC_WRITE and sid == BROADCAST:
-            if len(params) < 4:
-                return
-            addr, size = struct.unpack("<HH", params[:4])
-            rest = params[4:]
-            if len(rest) % (size + 1):
-                return  # malformed: a real bus ignores it
-            for i in range(0, len(rest), size + 1):
-                s = self.servos.get(rest[i])
-                if s is not None:
-                    s.write(addr, rest[i + 1:i + 1 + size])
-            return
-        if inst == Instruction.SYNC_READ and sid == BROADCAST:
-            if len(params) < 4:
-                return
-            addr, size = struct.unpack("<HH", params[:4])
-            for i in params[4:]:
-                s = self.servos.get(i)
-                if s is not None:
-                    self.status(s, StatusError.NONE, s.read(addr, size))
-            return
-        if servo is None:
-            return  # not addressed to us: silence, as on a real bus
-        if inst == Instruction.READ:
-            if len(params) != 4:
-                self.status(servo, StatusError.DATA_LENGTH)
-                return
-            addr, size = struct.unpack("<HH", params)
-            if addr + size > len(servo.table):
-                self.status(servo, StatusError.ACCESS)
-                return
-            self.status(servo, StatusError.NONE, servo.read(addr, size))
-        elif inst == Instruction.WRITE:
-            if len(params) < 3:
-                self.status(servo, StatusError.DATA_LENGTH)
-                return
-            addr = struct.unpack("<H", params[:2])[0]
-            self.status(servo, servo.write(addr, params[2:]))
-        else:
-            self.status(servo, StatusError.INSTRUCTION)

@@ -1,0 +1,97 @@
+"""The hardware backend under faults (issue 12): the emulator's fault injection (late, lost,
+corrupt and cut-short status packets), through the real dynamixel-sdk.
+
+Deterministic on a loaded machine: faults are placed by rules (this reply of that servo), the
+tests wait for emulated state or logged faults, and a late reply is LATE_S late: past the SDK's
+timeout (LATENCY_TIMER 100: 205-224 ms) with about 80 ms to spare either side.
+"""
+
+import struct
+
+import hwfakes
+import pytest
+from hwfakes import LATE_S, hand_servos, released
+
+from selfid_cli.plants.hardware.emulator import EmulatedServo, Instruction, Protocol2Emulator, unstuff
+from selfid_cli.plants.hardware.emulator.faults import FaultPlan, FaultRule
+
+dxl = pytest.importorskip("dynamixel_sdk")
+
+
+@pytest.fixture
+def emu(monkeypatch):
+    yield from hwfakes.emulator(monkeypatch)
+
+
+@pytest.fixture
+def hwcfg(tmp_path, emu):
+    return hwfakes.config_for(tmp_path, emu)
+
+
+def _sdk(port):
+    p = dxl.PortHandler(port)
+    assert p.openPort() and p.setBaudRate(57600)
+    return p, dxl.PacketHandler(2.0)
+
+
+def _rule(fault, **kw):
+    return FaultPlan(rules=(FaultRule(fault, late_s=LATE_S, **kw),))
+
+
+def _faulted(emu, n=1):
+    emu.wait_until(lambda: len(emu.fault_log()) >= n, what=f"{n} injected fault(s)")
+    return emu.fault_log()
+
+
+def _goals_sent(emu, sid):
+    """The goal positions (ticks) servo ``sid`` was sent, in order (WRITE and SYNC WRITE at 116)."""
+    out = []
+    for d, pkt in emu.log:
+        if d != "rx":
+            continue
+        body = unstuff(pkt[7:-2])
+        if body[0] == Instruction.WRITE and pkt[4] == sid and body[1:3] == b"\x74\x00":
+            out.append(struct.unpack("<i", body[3:7])[0])
+        elif body[0] == Instruction.SYNC_WRITE and body[1:3] == b"\x74\x00":
+            rest = body[5:]
+            for k in range(0, len(rest), 5):
+                if rest[k] == sid:
+                    out.append(struct.unpack("<i", rest[k + 1:k + 5])[0])
+    return out
+
+
+# -- the emulator's faults ----------------------------------------------------------------------
+@pytest.mark.parametrize("fault", ["drop", "corrupt", "truncate"])
+def test_the_emulator_faults_exactly_the_replies_a_rule_names(emu, fault):
+    port, ph = _sdk(emu.port)
+    emu.set_faults(_rule(fault, servo=1, instruction=Instruction.READ, address=132))
+    assert ph.read4ByteTxRx(port, 2, 132)[1] == dxl.COMM_SUCCESS  # another servo: untouched
+    assert ph.read4ByteTxRx(port, 1, 132)[1] != dxl.COMM_SUCCESS
+    assert [f[1:] for f in _faulted(emu)] == [(1, fault)]
+    assert ph.read4ByteTxRx(port, 1, 132)[1] == dxl.COMM_SUCCESS  # one reply only (times=1)
+    port.closePort()
+
+
+def test_sdk_41_takes_a_late_reply_for_the_next_request(emu):
+    # the root of the issue's item 2 (NOTES.md): the SDK checks neither the reply's length nor
+    # whose answer it is -- a 2-byte reply that arrives late is read as the next 4-byte read's
+    port, ph = _sdk(emu.port)
+    emu.set_faults(_rule("late", servo=1, instruction=Instruction.READ, address=38))
+    assert ph.read2ByteTxRx(port, 1, 38)[1] == dxl.COMM_RX_TIMEOUT  # current limit: late
+    value, comm, _ = ph.read4ByteTxRx(port, 1, 48)  # max position limit, 4095
+    assert comm == dxl.COMM_SUCCESS and value != 4095
+    port.closePort()
+
+
+def test_broadcast_writes_reach_every_servo_and_duplicate_ids_garble(emu):
+    port, ph = _sdk(emu.port)
+    for i in (0, 1, 2, 3):
+        assert ph.write1ByteTxRx(port, i, 64, 1) == (dxl.COMM_SUCCESS, 0)
+    ph.write1ByteTxOnly(port, dxl.BROADCAST_ID, 64, 0)
+    assert released(emu)
+    port.closePort()
+    with Protocol2Emulator(hand_servos() + [EmulatedServo(2, position=500.0)]) as twins:
+        port, ph = _sdk(twins.port)
+        assert ph.ping(port, 1)[1] == dxl.COMM_SUCCESS
+        assert ph.ping(port, 2)[1] != dxl.COMM_SUCCESS  # both answer at once: garbage
+        port.closePort()
