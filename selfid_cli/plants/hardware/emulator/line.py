@@ -168,9 +168,9 @@ class Line:
                 return
             addr, size = struct.unpack("<HH", params[:4])
             for i in params[4:]:
-                s = self.servos.get(i)
-                if s is not None:
-                    self.status(s, StatusError.NONE, s.read(addr, size))
+                polled = self.servos.get(i)
+                if polled is not None:
+                    self.status(polled, StatusError.NONE, polled.read(addr, size))
             return
         if servo is None:
             return  # not addressed to us: silence, as on a real bus
