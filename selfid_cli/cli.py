@@ -5,12 +5,13 @@ User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import typer
 from rich.console import Console
 
-from selfid_cli import __version__
+from selfid_cli import __version__, signals
 from selfid_cli.errors import UserError
 
 try:  # typer >= 0.17 vendors click
@@ -200,8 +201,15 @@ def main(argv: list[str] | None = None) -> None:
         # (a GP fit on 20 points: 1.1 s with two OpenBLAS threads, 0.18 s with one); sweep
         # workers run one thread already, so every cell computes the same as a command
         from threadpoolctl import threadpool_limits
-        with threadpool_limits(limits=1):
+        # stop signals by a flag for the whole command: the first stops it, a burst cannot cut the
+        # cleanup (torque off, the run saved) short
+        with signals.guard(exiting=True), threadpool_limits(limits=1):
             code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+    except SystemExit as exc:
+        stop = signals.stopping()
+        if stop is not None and exc.code == 128 + stop:
+            err.print(f"selfid: stopped by {signal.Signals(stop).name} (exit {exc.code})", markup=False)
+        raise
     except UserError as exc:
         err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
         sys.exit(exc.exit_code)

@@ -34,6 +34,7 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from selfid_cli import signals
 from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
 
 _VEC = {"type": "array", "items": {"type": "number"}}
@@ -118,11 +119,13 @@ class McapLog:
 
     def write(self, topic: str, message: dict, log_time_ns: int | None = None) -> None:
         ns = time.time_ns() if log_time_ns is None else log_time_ns
-        self._writer.add_message(self._channels[topic], log_time=ns, data=json.dumps(_jsonable(message)).encode(),
-                                 publish_time=ns)
+        data = json.dumps(_jsonable(message)).encode()
+        with signals.critical():  # a stop signal waits for the message to be whole
+            self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns)
 
     def flush(self) -> None:
-        self._writer.flush()
+        with signals.critical():
+            self._writer.flush()
 
     def run_info(self, command: str, variant: str, seed: int, info: dict) -> None:
         self.write("/run", {"command": command, "variant": variant, "seed": int(seed), "info": info})
@@ -166,10 +169,11 @@ class McapLog:
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            try:
-                self._writer.finish()
-            finally:
-                self._file.close()
+            with signals.critical():
+                try:
+                    self._writer.finish()
+                finally:
+                    self._file.close()
 
 
 def iter_log(path: str | Path) -> Iterator[tuple[str, int, dict]]:

@@ -95,3 +95,42 @@ def test_broadcast_writes_reach_every_servo_and_duplicate_ids_garble(emu):
         assert ph.ping(port, 1)[1] == dxl.COMM_SUCCESS
         assert ph.ping(port, 2)[1] != dxl.COMM_SUCCESS  # both answer at once: garbage
         port.closePort()
+
+
+# -- signal storms (issue 12, item 1) -------------------------------------------------------------
+def _explore_process(tmp_path, emu):
+    frames = hwfakes.tag_frames(tmp_path / "frames")
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
+    run = tmp_path / "run.yaml"
+    run.write_text(f"backend: hardware\nhardware: {hw}\n")
+    proc = hwfakes.selfid_process("explore", "--session", tmp_path / "s", "--initial", "150", "--config", run, "-q")
+    log = tmp_path / "s" / "runs" / "001-explore.mcap"
+    emu.wait_until(lambda: proc.poll() is not None or hwfakes.controls_logged(log) >= 3, timeout=90,
+                   what="3 controls in the run's log")
+    assert proc.poll() is None, proc.communicate()
+    assert any(v.torque for v in emu.servos.values())
+    return proc, log
+
+
+@pytest.mark.parametrize("burst", [["SIGINT"] * 10, ["SIGTERM", "SIGINT", "SIGHUP", "SIGINT", "SIGTERM",
+                                                     "SIGHUP", "SIGINT", "SIGTERM", "SIGINT", "SIGHUP"]],
+                         ids=["10xSIGINT", "mixed"])
+def test_a_burst_of_signals_releases_every_servo_and_finishes_the_log(tmp_path, emu, burst):
+    import signal
+    import time
+
+    from selfid_cli.mcaplog import read_log
+    proc, log = _explore_process(tmp_path, emu)
+    for name in burst:  # the burst itself: 10 ms apart, as a hand on Ctrl-C (not a synchronisation)
+        proc.send_signal(getattr(signal, name))
+        time.sleep(0.01)
+    out, err = proc.communicate(timeout=90)
+    first = getattr(signal, burst[0])
+    assert proc.returncode == 128 + first, out + err
+    assert "Traceback" not in err, err
+    assert released(emu)
+    data = read_log(log)  # finished: the summary is there
+    assert data["summary"][0]["status"] == "interrupted"
+    if first != signal.SIGINT:
+        assert f"stopped by {burst[0]}" in err

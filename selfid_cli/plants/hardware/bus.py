@@ -206,20 +206,27 @@ class DynamixelBus:
         except Exception:
             pass
         failures: dict[int, str] = {}
+        interrupted: BaseException | None = None  # raised again once every servo has been tried
         for i in self.ids:
             for _ in range(2):
                 try:
                     self.write(i, "torque_enable", Torque.OFF)
                     failures.pop(i, None)
                     break
-                except Exception as exc:  # keep going: every servo must be tried
-                    failures[i] = f"servo {i}: {exc}"
+                except BaseException as exc:  # keep going, even on Ctrl-C: every servo must be tried
+                    if not isinstance(exc, Exception):
+                        interrupted = interrupted or exc
+                    failures[i] = f"servo {i}: {exc or type(exc).__name__}"
                     self.port.is_using = False
         try:  # and once more to everyone at once (no status packets for a broadcast)
             addr, _size = self.table.reg("torque_enable")
+            self.port.is_using = False
             self.ph.write1ByteTxOnly(self.port, _sdk().BROADCAST_ID, addr, Torque.OFF)
-        except Exception:
-            pass
+        except BaseException as exc:
+            if not isinstance(exc, Exception):
+                interrupted = interrupted or exc
+        if interrupted is not None:
+            raise interrupted
         return list(failures.values())
 
     # -- the hot path -------------------------------------------------------------------------

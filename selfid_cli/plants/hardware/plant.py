@@ -17,21 +17,23 @@ line of defence (in current-based position mode the servos' own position limits 
 After the motion settles the hardware error status is read; any error stops the run.
 
 Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
-context manager), SIGTERM and SIGHUP (turned into SystemExit while the plant is open) and
-interpreter exit (atexit). ``close`` blocks those signals while it releases the servos, frees a
-port left busy by an interrupted transaction, and ends with a broadcast torque-off.
+context manager), SIGTERM and SIGHUP (SystemExit(128 + signal) while the plant is open) and
+interpreter exit (atexit). Stop signals are handled by a flag (``selfid_cli.signals``): the first
+raises, later ones are ignored, and none interrupts ``close``, which releases every servo (each
+tried twice, whatever is raised), frees a port left busy by an interrupted transaction, and ends
+with a broadcast torque-off.
 """
 
 from __future__ import annotations
 
 import atexit
-import signal
+import contextlib
 import sys
-import threading
 import time
 
 import numpy as np
 
+from selfid_cli import signals
 from selfid_cli.core.plant import Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
@@ -39,7 +41,6 @@ from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
 from selfid_cli.plants.hardware.tracker import TagTracker
 
 _OPEN: set[HardwarePlant] = set()  # strong references: an unclosed plant is still released at exit
-_SIGNALS = tuple(s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)) if s is not None)
 
 
 def _release_all() -> None:
@@ -58,7 +59,7 @@ class HardwarePlant(PlantBase):
         self.bus = bus or DynamixelBus(cfg.servos)
         self.source: FrameSource | None = None
         self._closed = False
-        self._prev_handlers: dict = {}
+        self._guard = contextlib.ExitStack()
         table = self.bus.table
         sc = cfg.servos
         self.motors: list[MotorConfig] = list(sc.motors)
@@ -71,9 +72,9 @@ class HardwarePlant(PlantBase):
         self._last_state: dict = {}
         self._update_bounds()
         try:
+            self._guard.enter_context(signals.guard())  # stop signals by a flag while the plant is open
             self.bus.open()
             _OPEN.add(self)
-            self._install_signals()
             self.bus.check()
             self.bus.configure({m.id: self._limits(m) for m in self.motors})
             present = {i: s[0] for i, s in self.bus.read_state().items()}
@@ -214,52 +215,25 @@ class HardwarePlant(PlantBase):
     def close(self) -> None:
         """Release torque on every servo, close the port and the camera. Safe to call twice.
 
-        SIGINT, SIGTERM and SIGHUP are blocked meanwhile, so a second Ctrl-C cannot cut the
-        release short; if the release fails the plant stays registered and atexit tries again.
+        A critical section (``selfid_cli.signals``): no stop signal cuts the release short, the
+        first one that arrives meanwhile is raised once the servos are released, later ones are
+        ignored. If the release fails the plant stays registered and atexit tries again.
         """
         if self._closed:
             return
-        blocked = self._block_signals()
         try:
-            failures = self.bus.torque_off()
-            if failures:  # reported, never raised: closing must go on
-                print("selfid: warning: torque release failed: " + "; ".join(failures), file=sys.stderr)
-            released = not failures or self.bus.port is None
-            self._closed = True
-            self.bus.close_port()
-            if self.source is not None:
-                self.source.close()
-            self._restore_signals()
-            if released:
-                _OPEN.discard(self)
+            with signals.critical():
+                failures = self.bus.torque_off()
+                if failures:  # reported, never raised: closing must go on
+                    print("selfid: warning: torque release failed: " + "; ".join(failures), file=sys.stderr)
+                released = not failures or self.bus.port is None
+                self._closed = True
+                try:
+                    self.bus.close_port()
+                    if self.source is not None:
+                        self.source.close()
+                finally:
+                    if released:
+                        _OPEN.discard(self)
         finally:
-            self._unblock_signals(blocked)
-
-    # -- signals: SIGTERM and SIGHUP run the same cleanup as Ctrl-C -------------------------------
-    def _install_signals(self) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return
-
-        def handler(signum, frame):
-            raise SystemExit(128 + signum)
-        for sig in _SIGNALS:
-            self._prev_handlers[sig] = signal.getsignal(sig)
-            signal.signal(sig, handler)
-
-    def _restore_signals(self) -> None:
-        if threading.current_thread() is threading.main_thread():
-            for sig, prev in self._prev_handlers.items():
-                signal.signal(sig, prev)
-        self._prev_handlers = {}
-
-    @staticmethod
-    def _block_signals():
-        if not hasattr(signal, "pthread_sigmask"):
-            return None
-        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, *_SIGNALS})
-
-    @staticmethod
-    def _unblock_signals(previous) -> None:
-        if previous is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
+            self._guard.close()  # the signals as before the plant was opened
