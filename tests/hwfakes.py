@@ -30,7 +30,7 @@ LATE_S = 0.3  # past every timeout the SDK computes with LATENCY_TIMER 100 (205-
 def emulator(monkeypatch):
     """The ``emu`` fixture of the hardware test files: the hand's four servos, the tests' timeout."""
     monkeypatch.setattr("dynamixel_sdk.port_handler.LATENCY_TIMER", LATENCY_TIMER)
-    with Protocol2Emulator(hand_servos()) as e:
+    with Protocol2Emulator(hand_servos(), audit=True) as e:
         yield e
 
 

@@ -12,6 +12,7 @@ import hwfakes
 import pytest
 from hwfakes import LATE_S, hand_servos, released
 
+from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.emulator import EmulatedServo, Instruction, Protocol2Emulator, unstuff
 from selfid_cli.plants.hardware.emulator.faults import FaultPlan, FaultRule
 
@@ -134,3 +135,62 @@ def test_a_burst_of_signals_releases_every_servo_and_finishes_the_log(tmp_path, 
     assert data["summary"][0]["status"] == "interrupted"
     if first != signal.SIGINT:
         assert f"stopped by {burst[0]}" in err
+
+
+# -- validated transactions (issue 12, items 2 and 4) -------------------------------------------
+def _bus(hwcfg):
+    from selfid_cli.plants.hardware.bus import DynamixelBus
+    bus = DynamixelBus(hwcfg.servos)
+    bus.open()
+    return bus
+
+
+def test_a_late_reply_is_never_taken_for_the_next_read(hwcfg, emu):
+    bus = _bus(hwcfg)
+    try:
+        emu.set_faults(_rule("late", servo=1, instruction=Instruction.READ, address=38))
+        assert bus.read(1, "current_limit") == 1193  # the retry's answer, after the late one
+        assert bus.read(1, "max_position_limit") == 4095 and bus.read(1, "min_position_limit") == 0
+        assert bus.read(1, "hardware_error_status") == 0
+        assert bus.tx.stats["retries"] >= 1 and bus.tx.stats["stale"] >= 1
+    finally:
+        bus.close_port()
+
+
+@pytest.mark.parametrize("fault", ["drop", "corrupt", "truncate", "late"])
+def test_one_bad_state_reply_costs_a_retry_not_the_run(hwcfg, emu, fault):
+    bus = _bus(hwcfg)
+    try:
+        bus.tx.audit = []
+        emu.set_faults(_rule(fault, servo=2, instruction=Instruction.SYNC_READ))
+        with bus.step():
+            state = bus.read_state()
+        assert [f[1:] for f in _faulted(emu)] == [(2, fault)]
+        assert {i: s[0] for i, s in state.items()} == {i: round(v.position) for i, v in emu.servos.items()}
+        assert bus.tx.stats["retries"] == 1
+        # every value taken is the one the servo sent for that very request, never a faulted one
+        emu.wait_until(lambda: all((r, i) in _replies(emu) for r, i, _ in bus.tx.audit), what="the audit log")
+        replies = _replies(emu)
+        for req, sid, params in bus.tx.audit:
+            sent, f = replies[(req, sid)]
+            assert params == sent[:len(params)] and f in (None, "late")
+    finally:
+        bus.close_port()
+
+
+def _replies(emu):
+    return {(e[0], e[1]): (e[3], e[4]) for kind, e in emu.log if kind == "reply"}
+
+
+def test_a_silent_servo_is_named_once_and_the_budget_bounds_the_step(hwcfg, emu):
+    bus = _bus(hwcfg)
+    try:
+        emu.set_faults(_rule("drop", servo=2, times=None))
+        with pytest.raises(PlantFault) as exc:
+            with bus.step():
+                bus.read_state()
+        msg = str(exc.value)
+        assert msg.startswith("servo 2: no valid reply to the state read") and "servo 2: servo 2" not in msg
+        assert "cable" in msg
+    finally:
+        bus.close_port()

@@ -8,7 +8,9 @@ communication result and the status packet's error byte; problems become one-lin
 
 from __future__ import annotations
 
+import contextlib
 import struct
+from collections.abc import Iterator
 from typing import Any
 
 from selfid_cli.core.plant import PlantFault
@@ -22,6 +24,7 @@ from selfid_cli.plants.hardware.control_tables import (
     Torque,
     decode_bits,
 )
+from selfid_cli.plants.hardware.transport import Transport
 
 
 class HardwareSetupError(UserError):
@@ -51,6 +54,9 @@ class DynamixelBus:
         self.port: Any | None = None
         self.ph: Any | None = None
         self.last_errors: dict[int, int] = {}  # Protocol 1.0: error bits of the status packets since the last check
+        # Protocol 2.0: validated transactions on the SDK's port (transport.py), not the SDK's txRx
+        self.tx: Transport | None = None
+        self.garbled: set[int] = set()  # ids whose ping replies came garbled (two servos, one id?)
 
     # -- connection -------------------------------------------------------------------------
     def open(self) -> None:
@@ -71,8 +77,11 @@ class DynamixelBus:
             self.close_port()
             raise HardwareSetupError(f"{self.cfg.port}: baud rate {self.cfg.baud} refused by the port")
         self.ph = sdk.PacketHandler(self.cfg.protocol)
+        if self.cfg.protocol == 2.0:
+            self.tx = Transport(self.port)
 
     def close_port(self) -> None:
+        self.tx = None
         if self.port is not None:
             try:
                 self.port.closePort()
@@ -98,6 +107,15 @@ class DynamixelBus:
         assert self.ph is not None  # open() first
         found, missing = {}, []
         for i in self.ids:
+            if self.tx is not None:  # three tries: one lost reply is not a missing servo
+                number, garbled = self.tx.ping(i)
+                if garbled:
+                    self.garbled.add(i)
+                if number is None:
+                    missing.append(i)
+                else:
+                    found[i] = number
+                continue
             model, comm, _err = self.ph.ping(self.port, i)
             if comm == sdk.COMM_SUCCESS:
                 found[i] = model
@@ -113,6 +131,9 @@ class DynamixelBus:
                 f"no servo answered on {self.cfg.port} at {self.cfg.baud} baud with Protocol {self.cfg.protocol} "
                 "(wrong baud rate or protocol, no power, or a loose cable?)")
         if missing:
+            if missing[0] in self.garbled:
+                raise HardwareSetupError(f"servo id {missing[0]} answered garbled on {self.cfg.port}: two servos with "
+                                         "the same id? (connect them one at a time and give each its own id)")
             raise HardwareSetupError(f"servo id {missing[0]} did not answer on {self.cfg.port} "
                                      f"(found ids {sorted(found)}; check servos.motors ids and the daisy chain)")
         for i, model in found.items():
@@ -131,14 +152,26 @@ class DynamixelBus:
     def write(self, dxl_id: int, name: str, value: int) -> None:
         assert self.ph is not None  # open() first
         addr, size = self.table.reg(name)
+        raw = int(value) & ((1 << (8 * size)) - 1)
+        if self.tx is not None:
+            error = self.tx.write(dxl_id, addr, raw.to_bytes(size, "little"), f"write {name}")
+            self._result(f"write {name}", dxl_id, _sdk().COMM_SUCCESS, error)
+            return
         fn = {1: self.ph.write1ByteTxRx, 2: self.ph.write2ByteTxRx, 4: self.ph.write4ByteTxRx}[size]
-        comm, error = fn(self.port, dxl_id, addr, int(value) & ((1 << (8 * size)) - 1))
+        comm, error = fn(self.port, dxl_id, addr, raw)
         self._result(f"write {name}", dxl_id, comm, error)
 
     def read(self, dxl_id: int, name: str, signed: bool = False) -> int:
         sdk = _sdk()
         assert self.ph is not None  # open() first
         addr, size = self.table.reg(name)
+        if self.tx is not None:
+            error, data = self.tx.read(dxl_id, addr, size, f"read {name}")
+            self._result(f"read {name}", dxl_id, sdk.COMM_SUCCESS, error)
+            value = int.from_bytes(data, "little")
+            if signed and value >= 1 << (8 * size - 1):
+                value -= 1 << (8 * size)
+            return value
         fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
         for attempt in range(self.READ_ATTEMPTS):
             value, comm, error = fn(self.port, dxl_id, addr)
@@ -178,6 +211,9 @@ class DynamixelBus:
             for name, value in eeprom.items():  # EEPROM wears: write only what differs
                 if self.read(i, name) != value:
                     self.write(i, name, value)
+                    if self.read(i, name) != value:  # read back: an acknowledgement is not a value
+                        raise PlantFault(f"servo {i}: {name} did not take {value} (the bus or the servo "
+                                         "misbehaves: check the cable, then power-cycle the hand)")
         speed = max(1, int(round(self.cfg.profile_velocity_rpm / t.speed_unit_rpm)))
         for i in self.ids:
             if t.protocol == 2.0:
@@ -222,6 +258,8 @@ class DynamixelBus:
             addr, _size = self.table.reg("torque_enable")
             self.port.is_using = False
             self.ph.write1ByteTxOnly(self.port, _sdk().BROADCAST_ID, addr, Torque.OFF)
+            if self.tx is not None:
+                self.tx.note_sent()
         except BaseException as exc:
             if not isinstance(exc, Exception):
                 interrupted = interrupted or exc
@@ -247,15 +285,36 @@ class DynamixelBus:
         # payload holding the header pattern rather than let the servo misread it
         if _has_header_pattern(payload):
             raise PlantFault(f"goal payload {payload.hex()} contains FF FF FD; not sent")
+        if self.tx is not None:
+            self.tx.drain()  # nothing late left to meet the next read
         comm = group.txPacket()
+        if self.tx is not None:
+            self.tx.note_sent()
         if comm != sdk.COMM_SUCCESS:
             assert self.ph is not None  # open() first
             raise PlantFault(f"sync write of goal positions failed: {self.ph.getTxRxResult(comm)}")
 
     READ_ATTEMPTS = 3  # a status packet lost on the bus is read again (reads are idempotent)
 
+    STEP_RETRIES = 16  # Protocol 2.0: retries one step may spend in all (transport.py)
+
+    @contextlib.contextmanager
+    def step(self) -> Iterator[None]:
+        """One step's transactions share a retry budget: a bad line costs a step, not the run."""
+        if self.tx is None:
+            yield
+            return
+        self.tx.budget = self.STEP_RETRIES
+        try:
+            yield
+        finally:
+            if self.tx is not None:
+                self.tx.budget = None
+
     def read_state(self) -> dict[int, tuple[int, int, bool]]:
         """{id: (present position ticks, load (signed raw current or load), moving)}."""
+        if self.tx is not None:
+            return self._read_state()  # the transport retries, servo by servo
         for attempt in range(self.READ_ATTEMPTS):
             try:
                 return self._read_state()
@@ -270,6 +329,8 @@ class DynamixelBus:
         if self.table.protocol == 2.0:
             start = self.table.reg("moving")[0]
             end = sum(self.table.reg("present_position"))
+            if self.tx is not None:
+                return self._state_from(self.tx.sync_read(self.ids, start, end - start, "the state read"), start)
             group = sdk.GroupSyncRead(self.port, self.ph, start, end - start)
             for i in self.ids:
                 group.addParam(i)
@@ -297,6 +358,17 @@ class DynamixelBus:
                 load = self.read(i, "present_load")
                 load = -(load & 0x3FF) if load & 0x400 else load & 0x3FF
                 out[i] = (pos, load, bool(self.read(i, "moving")))
+        return out
+
+    def _state_from(self, replies: dict[int, tuple[int, bytes]], start: int) -> dict[int, tuple[int, int, bool]]:
+        out = {}
+        for i, (error, data) in replies.items():
+            self._result("the state read", i, _sdk().COMM_SUCCESS, error)
+            f = {n: int.from_bytes(data[a - start:a - start + k], "little", signed=n.startswith("present"))
+                 for n, (a, k) in ((n, self.table.reg(n)) for n in ("moving", "moving_status", "present_current",
+                                                                    "present_position"))}
+            # Moving Status bit 1: the motion profile still runs (an accelerating servo may not yet report Moving)
+            out[i] = (f["present_position"], f["present_current"], bool(f["moving"] or f["moving_status"] & 0x02))
         return out
 
     def hardware_errors(self) -> dict[int, list[str]]:

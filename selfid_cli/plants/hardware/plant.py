@@ -149,6 +149,10 @@ class HardwarePlant(PlantBase):
 
     # -- motion -------------------------------------------------------------------------------
     def _move_to(self, targets: np.ndarray, timeout: float) -> None:
+        with self.bus.step():  # the step's transactions share one retry budget
+            self._move(targets, timeout)
+
+    def _move(self, targets: np.ndarray, timeout: float) -> None:
         goals = self.goals_for(targets)
         self.bus.write_goals(goals, {m.id: self._limits(m) for m in self.motors})
         self._settle(timeout)
