@@ -6,6 +6,7 @@ tests wait for emulated state or logged faults, and a late reply is LATE_S late:
 timeout (LATENCY_TIMER 100: 205-224 ms) with about 80 ms to spare either side.
 """
 
+import dataclasses
 import struct
 
 import hwfakes
@@ -194,3 +195,49 @@ def test_a_silent_servo_is_named_once_and_the_budget_bounds_the_step(hwcfg, emu)
         assert "cable" in msg
     finally:
         bus.close_port()
+
+
+# -- one owner per port (issue 12, item 3) --------------------------------------------------------
+def test_a_second_command_on_the_port_is_refused_naming_the_first(tmp_path, emu, cli):
+    from selfid_cli.mcaplog import read_log
+    frames = hwfakes.tag_frames(tmp_path / "frames", count=100)
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
+    run = tmp_path / "run.yaml"
+    run.write_text(f"backend: hardware\nhardware: {hw}\n")
+    first = hwfakes.selfid_process("explore", "--session", tmp_path / "a", "--initial", "12", "--config", run, "-q")
+    log = tmp_path / "a" / "runs" / "001-explore.mcap"
+    emu.wait_until(lambda: first.poll() is not None or hwfakes.controls_logged(log) >= 2, timeout=90,
+                   what="the first command to be exploring")
+    assert first.poll() is None, first.communicate()
+    code, out, err = cli("explore", "--session", tmp_path / "b", "--initial", "4", "--config", run, "-q")
+    assert code == 2, out + err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and f"in use by pid {first.pid} (selfid explore" in lines[0], err
+    assert any(v.torque for v in emu.servos.values())  # the first still holds the hand ...
+    code, out, _ = cli("hardware", "check", "--config", hw)
+    assert code == 1 and f"in use by pid {first.pid}" in out
+    out, err = first.communicate(timeout=120)
+    assert first.returncode == 0, out + err  # ... and finishes untouched
+    assert len(read_log(log)["control"]) == 12 and read_log(log)["summary"][0]["status"] == "finished"
+    assert released(emu)
+
+
+def test_duplicate_ids_get_a_hint_and_a_lost_ping_reply_is_not_a_missing_servo(hwcfg, emu):
+    from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
+    emu.set_faults(_rule("drop", instruction=Instruction.PING))  # one ping reply lost
+    bus = DynamixelBus(hwcfg.servos)
+    bus.open()
+    try:
+        bus.check()  # found on the second try
+    finally:
+        bus.close_port()
+    with Protocol2Emulator(hand_servos() + [EmulatedServo(2, position=500.0)]) as twins:
+        cfg = dataclasses.replace(hwcfg.servos, port=twins.port)
+        bus = DynamixelBus(cfg)
+        bus.open()
+        try:
+            with pytest.raises(HardwareSetupError, match="servo id 2 answered garbled .* two servos with the same id"):
+                bus.check()
+        finally:
+            bus.close_port()

@@ -24,6 +24,7 @@ from selfid_cli.plants.hardware.control_tables import (
     Torque,
     decode_bits,
 )
+from selfid_cli.plants.hardware.portlock import PortLock, exclusive, other_holders
 from selfid_cli.plants.hardware.transport import Transport
 
 
@@ -61,6 +62,8 @@ class DynamixelBus:
     # -- connection -------------------------------------------------------------------------
     def open(self) -> None:
         sdk = _sdk()
+        self.lock = PortLock(self.cfg.port)
+        self.lock.acquire()  # one selfid per port: a second one is refused, naming the first
         self.port = sdk.PortHandler(self.cfg.port)
         try:
             opened = self.port.openPort()
@@ -71,12 +74,14 @@ class DynamixelBus:
             reason = ""
         if not opened:
             self.port = None
+            self.lock.release()
             raise HardwareSetupError(f"cannot open the servo port {self.cfg.port}{': ' + reason if reason else ''} "
                                      "(is the U2D2 plugged in? is servos.port right?)")
         if not self.port.setBaudRate(self.cfg.baud):
             self.close_port()
             raise HardwareSetupError(f"{self.cfg.port}: baud rate {self.cfg.baud} refused by the port")
         self.ph = sdk.PacketHandler(self.cfg.protocol)
+        exclusive(self.port.ser.fileno())  # and no other program opens it meanwhile (TIOCEXCL)
         if self.cfg.protocol == 2.0:
             self.tx = Transport(self.port)
 
@@ -84,9 +89,11 @@ class DynamixelBus:
         self.tx = None
         if self.port is not None:
             try:
+                exclusive(self.port.ser.fileno(), on=False)
                 self.port.closePort()
             finally:
                 self.port = None
+                self.lock.release()
 
     def _result(self, what: str, dxl_id: int, comm: int, error: int) -> None:
         sdk = _sdk()
@@ -129,7 +136,8 @@ class DynamixelBus:
         if not found:
             raise HardwareSetupError(
                 f"no servo answered on {self.cfg.port} at {self.cfg.baud} baud with Protocol {self.cfg.protocol} "
-                "(wrong baud rate or protocol, no power, or a loose cable?)")
+                "(wrong baud rate or protocol, no power, or a loose cable?"
+                + "".join(f"; the port is also open in {h}" for h in other_holders(self.cfg.port)) + ")")
         if missing:
             if missing[0] in self.garbled:
                 raise HardwareSetupError(f"servo id {missing[0]} answered garbled on {self.cfg.port}: two servos with "
