@@ -200,13 +200,12 @@ def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     command = typer.main.get_command(app)
     try:
-        # the matrices here are small (tens of points): BLAS threads cost far more than they save
-        # (a GP fit on 20 points: 1.1 s with two OpenBLAS threads, 0.18 s with one); sweep
-        # workers run one thread already, so every cell computes the same as a command
-        from threadpoolctl import threadpool_limits
+        # one BLAS thread, also for the libraries loaded later (selfid_cli/threads.py); sweep
+        # workers run one thread too, so every cell computes the same as a command
+        from selfid_cli.threads import one_thread
         # stop signals by a flag for the whole command: the first stops it, a burst cannot cut the
         # cleanup (torque off, the run saved) short
-        with signals.guard(exiting=True), threadpool_limits(limits=1):
+        with signals.guard(exiting=True), one_thread():
             code = command.main(args=args, prog_name="selfid", standalone_mode=False)
     except SystemExit as exc:
         stop = signals.stopping()

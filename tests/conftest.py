@@ -8,9 +8,10 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 @pytest.fixture(scope="session", autouse=True)
 def one_blas_thread():
-    """As every selfid command does (cli.main): small matrices lose to BLAS threads."""
-    from threadpoolctl import threadpool_limits
-    with threadpool_limits(limits=1):
+    """As every selfid command does (cli.main): small matrices lose to BLAS threads, and the
+    libraries loaded later (scipy's BLAS, sklearn's OpenMP) must get one thread too."""
+    from selfid_cli.threads import one_thread
+    with one_thread():
         yield
 
 

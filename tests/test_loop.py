@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 from fakes import LinearPlant
@@ -12,7 +14,8 @@ SQUARE = Trajectory("sq", np.array([[0, -3], [3, -3], [3, 3], [-3, 3], [-3, -3],
 
 def _run(plant, variant="default", seed=0, initial=12, traj=SQUARE):
     recs = []
-    r = Runner(plant, VARIANTS[variant], np.random.default_rng(seed), recs.append)
+    params = VARIANTS[variant] if isinstance(variant, str) else variant
+    r = Runner(plant, params, np.random.default_rng(seed), recs.append)
     r.explore(initial)
     r.trace(traj)
     return r, recs
@@ -68,11 +71,14 @@ def test_grasp_lost_ends_the_trace_with_its_status():
 
 @pytest.mark.parametrize("variant", ["default", "paper"])
 def test_same_seed_same_controls(variant):
-    # two keypoints: the paper variant adapts often, and each update refits on a growing dataset
+    # two keypoints, 15 steps each at most: the paper variant adapts often, and each update
+    # refits on a growing dataset
     short = Trajectory("short", SQUARE.keypoints[:3])
+    p = VARIANTS[variant]
+    p = dataclasses.replace(p, loop=dataclasses.replace(p.loop, max_steps_per_keypoint=15))
 
     def controls(seed):
-        return [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=seed, traj=short)[1]
+        return [x.u for x in _run(LinearPlant(noise=0.05), p, seed=seed, traj=short)[1]
                 if isinstance(x, ControlRecord)]
     a, b, c = controls(3), controls(3), controls(4)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
@@ -80,8 +86,6 @@ def test_same_seed_same_controls(variant):
 
 
 def test_what_the_plant_reports_is_logged_as_a_plant_event_at_its_step():
-    import dataclasses
-
     class Knocked(LinearPlant):
         def execute(self, u):
             obs = super().execute(u)
