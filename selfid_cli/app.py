@@ -8,12 +8,15 @@ saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from selfid_cli import config as configmod
+from selfid_cli.core.controllers import CONTROLLER_KINDS, ControllerKind
 from selfid_cli.core.loop import split_initial
 from selfid_cli.core.trajectory import Trajectory, first_outside
 from selfid_cli.errors import UserError
@@ -96,8 +99,20 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
     lp = cfg.algorithm.loop
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
-                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, alpha=lp.alpha, gamma=lp.gamma,
-                   waypoint_spacing=lp.waypoint_spacing, object_params=obj.params, versions=versions(), **kw)
+                   object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, controller=cfg.algorithm.controller.kind,
+                   alpha=lp.alpha, gamma=lp.gamma, waypoint_spacing=lp.waypoint_spacing, object_params=obj.params,
+                   versions=versions(), **kw)
+
+
+def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> configmod.RunConfig:
+    """``cfg`` with the controller the command line asks for (None: the configuration's)."""
+    if controller is None:
+        return cfg
+    if controller not in CONTROLLER_KINDS:
+        raise UserError(f"--controller must be one of {', '.join(CONTROLLER_KINDS)}, got {controller!r}")
+    alg = cfg.algorithm
+    return dataclasses.replace(cfg, algorithm=dataclasses.replace(
+        alg, controller=dataclasses.replace(alg.controller, kind=typing.cast(ControllerKind, controller))))
 
 
 def _new_folder(session_dir: str, what: str) -> None:
@@ -131,7 +146,7 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
                seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
-               force: bool = False) -> RunPlan:
+               force: bool = False, controller: str | None = None) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
@@ -143,7 +158,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
         raise UserError(f"--initial must be >= 0, got {initial}")
     if Session.exists(session_dir):
         session = Session.open(session_dir)
-        cfg = resolve_config(config, variant, backend, session)
+        cfg = _with_controller(resolve_config(config, variant, backend, session), controller)
         ref = _session_object(session, cfg, obj)
         session.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
                                  any_backend)
@@ -154,7 +169,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
             raise UserError(f"{session_dir}: no such session; explore first (selfid explore --session {session_dir}) "
                             "or pass --create to explore and trace in one run")
         _new_folder(session_dir, "with --create, --session")
-        cfg = resolve_config(config, variant, backend, None)
+        cfg = _with_controller(resolve_config(config, variant, backend, None), controller)
         ref = _check_object(cfg, obj)
         if initial < 2:
             raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
@@ -169,13 +184,14 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "", force: bool = False) -> RunPlan:
+                  any_backend: bool = False, condition: str = "", force: bool = False,
+                  controller: str | None = None) -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
     traj = load_trajectory(trajectory)
     _check_seed(seed)
     source = Session.open(source_dir)
-    cfg = resolve_config(config, variant, backend, source)
+    cfg = _with_controller(resolve_config(config, variant, backend, source), controller)
     ref = _check_object(cfg, obj)
     source.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
                             any_backend)
@@ -206,16 +222,18 @@ def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg =
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "", force: bool = False) -> Outcome:
+          progress: Progress = no_progress, create: bool = False, condition: str = "", force: bool = False,
+          controller: str | None = None) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition, force), progress)
+                              create, condition, force, controller), progress)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "", force: bool = False) -> Outcome:
+             progress: Progress = no_progress, condition: str = "", force: bool = False,
+             controller: str | None = None) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition, force), progress)
+                                 any_backend, condition, force, controller), progress)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

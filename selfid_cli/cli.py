@@ -7,6 +7,7 @@ stop a run cleanly (selfid_cli.signals) and exit 130, 143 and 129.
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import typer
@@ -47,6 +48,8 @@ SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (pla
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
 ForceOpt = typer.Option(False, "--force", help="Trace a trajectory that leaves the object's known reachable region "
                         "anyway (the grasp-margin stop still applies).")
+ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
+                             "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
 
 
 def _version(value: bool) -> None:
@@ -76,7 +79,10 @@ def _finish(outcome) -> None:
         for line in summary_lines(outcome):
             out.print(line)
     late = outcome.late_signal or signals.take()
-    if outcome.signal is not None:
+    if outcome.signal is not None:  # the run was stopped by it, and saved
+        if outcome.signal != signal.SIGINT:
+            err.print(f"selfid: stopped by {signals.name(outcome.signal)} (exit {signals.exit_code(outcome.signal)})",
+                      markup=False)
         raise typer.Exit(signals.exit_code(outcome.signal))
     if late is not None:
         err.print(f"selfid: {signals.name(late)} after the run was saved (as {outcome.status}); stopping",
@@ -123,7 +129,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          force: bool = ForceOpt, quiet: bool = QuietOpt) -> None:
+          force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions).
@@ -131,7 +137,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
                                                               _backend(backend), seed, any_backend, progress=p,
-                                                              create=create, force=force))
+                                                              create=create, force=force, controller=controller))
     _finish(outcome)
 
 
@@ -143,12 +149,12 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             force: bool = ForceOpt, quiet: bool = QuietOpt) -> None:
+             force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
     outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
                                                                  _backend(backend), seed, any_backend, progress=p,
-                                                                 force=force))
+                                                                 force=force, controller=controller))
     _finish(outcome)
 
 
@@ -244,22 +250,19 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     command = typer.main.get_command(app)
-    signals.reset()
-    previous = signals.install()
     try:
-        _main(command, args)
-    finally:
-        signals.uninstall(previous)
-
-
-def _main(command, args: list[str]) -> None:
-    try:
-        # the matrices here are small (tens of points): BLAS threads cost far more than they save
-        # (a GP fit on 20 points: 1.1 s with two OpenBLAS threads, 0.18 s with one); sweep
-        # workers run one thread already, so every cell computes the same as a command
-        from threadpoolctl import threadpool_limits
-        with threadpool_limits(limits=1):
+        # one BLAS thread, also for the libraries loaded later (selfid_cli/threads.py); sweep
+        # workers run one thread too, so every cell computes the same as a command
+        from selfid_cli.threads import one_thread
+        # stop signals by a flag for the whole command: the first stops it, a burst cannot cut the
+        # cleanup (torque off, the run saved) short
+        with signals.guard(exiting=True), one_thread():
             code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+    except SystemExit as exc:
+        stop = signals.stopping()
+        if stop is not None and exc.code == signals.exit_code(stop):
+            err.print(f"selfid: stopped by {signals.name(stop)} (exit {exc.code})", markup=False)
+        raise
     except UserError as exc:
         for line in getattr(exc, "problems", ()):  # several bad files (a report): one line each
             err.print(f"selfid: error: {line}", markup=False, soft_wrap=True)
@@ -278,9 +281,6 @@ def _main(command, args: list[str]) -> None:
     except KeyboardInterrupt:
         err.print("selfid: interrupted", markup=False)
         sys.exit(130)
-    except signals.Terminated as exc:
-        err.print(f"selfid: {exc}", markup=False)
-        sys.exit(signals.exit_code(exc.signum))
     except OSError as exc:  # a file the run needed: one line, never a traceback
         err.print(f"selfid: error: {exc}", markup=False, soft_wrap=True)
         sys.exit(1)

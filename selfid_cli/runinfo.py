@@ -17,7 +17,8 @@ class RunInfo:
     initial: exploratory actions made in this run before tracing (0 when it used a model it was
         given); d and a: their split into random and density-chosen (Alg. 2).
     sigma: the MPC optimization scale the run used, action units; alpha, gamma and
-        waypoint_spacing: the loop's (Alg. 1), mm.
+        waypoint_spacing: the loop's (Alg. 1), mm (gamma: the error that triggers a model update).
+    controller: what chose the controls while tracing (mpc: Alg. 3; broyden, jacobian: baselines).
     condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions);
         experiment: the name of the sweep (experiment file) the run is a cell of ('' outside one).
     model_points: points in the dataset the run starts with (0: none yet); model_initial: the
@@ -42,6 +43,8 @@ class RunInfo:
     d: int | None = None
     a: int | None = None
     sigma: float | None = None
+    controller: str = "mpc"
+    gamma: float | None = None
     trajectory: str | None = None
     trajectory_file: str | None = None
     model_from: str | None = None
@@ -53,7 +56,6 @@ class RunInfo:
     source_model_sha256: str | None = None
     experiment: str = ""
     alpha: float | None = None
-    gamma: float | None = None
     waypoint_spacing: float | None = None
     model_initial: int = 0
     model_sha256: str | None = None

@@ -1,44 +1,66 @@
-"""SIGINT, SIGTERM and SIGHUP end a command the same way, on every backend.
+"""Stop signals (SIGINT, SIGTERM, SIGHUP) handled by one flag, on every backend, so a burst of them
+cannot cut a cleanup short.
 
-``install()`` (the CLI does it once, sweep workers too) makes the first of them raise in the
-main thread: Ctrl-C a ``KeyboardInterrupt`` as Python always does, SIGTERM and SIGHUP a
-``Terminated``. A run stops at the next Python instruction, then closes the plant, saves, and
-finishes its log like after Ctrl-C; the command exits 128 + the signal's number (130, 143, 129).
-Later signals are held (the run is stopping already; a second Ctrl-C must not cut its saving).
+While a ``guard()`` is active (the CLI holds one for the whole command, an open hardware plant
+another, a sweep worker one for its life: ``install``), the first stop signal raises where the
+main thread is -- ``KeyboardInterrupt`` for SIGINT, ``Terminated`` (a ``SystemExit(128 + signal)``)
+for SIGTERM and SIGHUP -- and every later one is counted and ignored: the cleanup it started
+(torque off, the run saved, the log finished) runs to its end. A run stopped so is recorded
+``interrupted`` and the command exits 130, 143 or 129.
 
-While a run is saving (``deferred()``) a signal is held, not raised, so it cannot cut a save
-short; ``take()`` returns it afterwards, and the caller reports it (the run was saved first).
+Inside a ``critical()`` section (the torque release, a log write) even the first signal only sets
+the flag; it is raised when the section ends, so the section is never left half done. Inside
+``deferred()`` (a run being saved, its summary printed) it is held and not raised at all:
+``take()`` returns it afterwards and the caller reports it (the run was saved first).
 
 A process that should only *hear* of a signal -- a sweep's main process, which stops its cells
 through their workers, or a worker between cells -- changes the ``mode``: signals reach the
 listeners of ``listen`` only (a sweep's main: the second one raises, a hard stop).
+
+Python runs signal handlers in the main thread whichever thread the kernel delivered the signal
+to, so this holds however many threads the process has (BLAS, OpenCV, ...). When the command
+ends after a stop signal the three signals are ignored for the rest of the exit.
 """
 
 from __future__ import annotations
 
-import contextlib
+import os
 import signal
 import threading
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
 
-SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None))
-                if s is not None)
+STOP_SIGNALS: tuple[int, ...] = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None),
+                                                  getattr(signal, "SIGHUP", None)) if s is not None)
+MODES = ("raise", "note", "note, then raise")
 
 
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP: the process was asked to stop (a BaseException, as KeyboardInterrupt)."""
+class Terminated(SystemExit):
+    """SIGTERM or SIGHUP: the process was asked to stop; exits 128 + the signal's number."""
 
     def __init__(self, signum: int):
-        self.signum = signum
-        super().__init__(f"terminated by {name(signum)}")
+        super().__init__(128 + int(signum))
+        self.signum = int(signum)
 
 
 class _State:
-    depth = 0                    # deferred() nesting
-    mode = "raise"               # see ``mode``
-    seen = 0                     # signals since the mode was set
-    pending: list[int] = []
-    listeners: list[Callable[[int], None]] = []
+    def __init__(self) -> None:
+        self.depth = 0                  # active guards
+        self.previous: dict[int, Any] = {}
+        self.first: int | None = None   # the signal that stops the command
+        self.count = 0                  # stop signals received, the first included
+        self.raised = False             # the first has been raised (or taken)
+        self.critical = 0               # nested critical sections (raise at their end)
+        self.held = 0                   # nested deferred sections (never raise: ``take``)
+        self.exiting = False            # the outermost guard is the CLI's: the process ends after it
+        self.mode = "raise"
+        self.heard: int | None = None   # the first signal under the current mode, noted or not
+        self.hard = False               # 'note, then raise': the second signal came (a hard stop)
+        self.listeners: list[Callable[[int], None]] = []
+
+
+_S = _State()
 
 
 def name(signum: int) -> str:
@@ -49,9 +71,11 @@ def exit_code(signum: int) -> int:
     return 128 + int(signum)
 
 
-def interruption(signum: int) -> BaseException:
-    """The exception a signal raises."""
-    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+def stop_exception(signum: int) -> BaseException:
+    """What a stop signal raises: Ctrl-C as KeyboardInterrupt, the others as exit 128 + signal."""
+    if signum == signal.SIGINT:
+        return KeyboardInterrupt()
+    return Terminated(signum)
 
 
 def signum_of(exc: BaseException) -> int | None:
@@ -60,92 +84,150 @@ def signum_of(exc: BaseException) -> int | None:
         return int(signal.SIGINT)
     if isinstance(exc, Terminated):
         return exc.signum
-    if isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code - 128 in [int(s) for s in SIGNALS]:
-        return exc.code - 128  # the hardware plant's own handler (SystemExit(128 + n))
     return None
 
 
-def _handler(signum: int, frame: object) -> None:
-    st = _State
-    st.seen += 1
-    for listener in list(st.listeners):
+def _handler(signum: int, frame: Any) -> None:
+    _S.count += 1
+    if _S.heard is None:
+        _S.heard = signum
+    for listener in list(_S.listeners):
         listener(signum)
-    if st.depth > 0:
-        st.pending.append(signum)
+    if _S.mode == "note" or (_S.mode == "note, then raise" and (_S.count == 1 or _S.hard)):
+        return  # heard by the listeners only (or a hard stop is on its way already)
+    if _S.mode == "note, then raise":  # the second: a hard stop
+        _S.hard, _S.first, _S.raised = True, signum, False
+    elif _S.first is not None:
+        if _S.count == 2:  # once: why nothing happens (os.write: safe wherever the main thread was)
+            os.write(2, b"selfid: stopping (releasing the servos, saving the run); further signals are ignored\n")
         return
-    if (st.mode == "raise" and st.seen == 1) or (st.mode == "note, then raise" and st.seen > 1):
-        raise interruption(signum)
+    else:
+        _S.first = signum
+    if _S.critical == 0 and _S.held == 0:
+        _S.raised = True
+        raise stop_exception(signum)
 
 
-def install() -> dict:
-    """Handle the three signals as described above (main thread only; elsewhere a no-op).
-    Returns the handlers replaced, for ``uninstall``."""
+def stopping() -> int | None:
+    """The stop signal received under the current guards (None: none)."""
+    return _S.first
+
+
+def received() -> int:
+    """How many stop signals arrived under the current guards."""
+    return _S.count
+
+
+def _enter(exiting: bool) -> bool:
     if threading.current_thread() is not threading.main_thread():
-        return {}
-    return {sig: signal.signal(sig, _handler) for sig in SIGNALS}
+        return False  # signal handlers can only be set in the main thread
+    if _S.depth == 0:
+        set_mode("raise")  # a fresh start: no signal yet
+        _S.exiting = exiting
+        _S.previous = {sig: signal.signal(sig, _handler) for sig in STOP_SIGNALS}
+    _S.depth += 1
+    return True
 
 
-def uninstall(previous: dict) -> None:
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
-
-
-@contextlib.contextmanager
-def deferred() -> Iterator[None]:
-    """Hold the three signals for the duration (see ``take``)."""
-    _State.depth += 1
+@contextmanager
+def guard(exiting: bool = False) -> Iterator[None]:
+    """Handle the stop signals by the flag while inside (nested guards share it). A no-op outside
+    the main thread. ``exiting``: the process ends after this guard (the CLI's), so after a stop
+    signal the signals stay ignored rather than restored."""
+    if not _enter(exiting):
+        yield
+        return
     try:
         yield
     finally:
-        _State.depth -= 1
+        _S.depth -= 1
+        if _S.depth == 0:
+            stopped = _S.first is not None and _S.exiting
+            for sig, prev in _S.previous.items():
+                # after a stop signal the process is on its way out: the rest of the burst must not
+                # interrupt the exit (a traceback from the interpreter's shutdown)
+                signal.signal(sig, signal.SIG_IGN if stopped else prev)
+            _S.previous = {}
 
 
-@contextlib.contextmanager
+def install() -> None:
+    """A guard for the rest of the process (a sweep's worker, which runs cell after cell)."""
+    _enter(exiting=True)
+
+
+def _raise_pending() -> None:
+    if (_S.critical == 0 and _S.held == 0 and _S.first is not None and not _S.raised
+            and _S.depth > 0):
+        _S.raised = True
+        raise stop_exception(_S.first)
+
+
+@contextmanager
+def critical() -> Iterator[None]:
+    """A section no stop signal interrupts: a signal that arrives meanwhile is raised at its end
+    (unless one was raised already, or a ``deferred`` holds it). Safe without a guard: then it
+    only counts the depth."""
+    _S.critical += 1
+    try:
+        yield
+    finally:
+        _S.critical -= 1
+        _raise_pending()
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """Hold the stop signals for the duration, without raising them at its end (see ``take``)."""
+    _S.held += 1
+    try:
+        yield
+    finally:
+        _S.held -= 1
+
+
+def take() -> int | None:
+    """The stop signal held (by ``deferred``/``critical``) and not raised yet, if any; taken, it is
+    not raised any more (the caller reports it), and later ones are ignored like after a raise."""
+    if _S.first is None or _S.raised:
+        return None
+    _S.raised = True
+    return _S.first
+
+
+@contextmanager
 def mode(value: str) -> Iterator[None]:
-    """Within, what a signal (outside ``deferred``) does: 'raise' -- the first one raises, later
-    ones are dropped (the run is stopping already); 'note' -- signals only reach the listeners;
-    'note, then raise' -- the first only reaches them, the second raises (a hard stop)."""
-    before = _State.mode, _State.seen
+    """Within, what a signal (outside ``deferred``/``critical``) does, starting afresh: 'raise' --
+    the first one raises, later ones are ignored (the run is stopping already); 'note' -- signals
+    only reach the listeners; 'note, then raise' -- the first only reaches them, the second raises
+    (a hard stop). The state before is restored after, except that a signal heard within stops
+    the outer mode too, as if raised there (later ones are ignored, the exit is not cut)."""
+    before = _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard
     set_mode(value)
     try:
         yield
     finally:
-        _State.mode, _State.seen = before
+        heard = _S.heard
+        _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard = before
+        if heard is not None and _S.first is None:
+            _S.first, _S.raised, _S.heard = heard, True, _S.heard or heard
 
 
 def set_mode(value: str) -> None:
-    if value not in ("raise", "note", "note, then raise"):
+    if value not in MODES:
         raise ValueError(value)
-    _State.mode, _State.seen = value, 0
+    _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard = value, None, 0, False, None, False
 
 
-@contextlib.contextmanager
+@contextmanager
 def listen(listener: Callable[[int], None]) -> Iterator[None]:
     """Call ``listener(signum)`` on every signal, for the duration (before it raises)."""
     add_listener(listener)
     try:
         yield
     finally:
-        _State.listeners.remove(listener)
+        _S.listeners.remove(listener)
 
 
 def add_listener(listener: Callable[[int], None]) -> None:
     """Call ``listener(signum)`` on every signal from now on."""
-    _State.listeners.append(listener)
-
-
-def take() -> int | None:
-    """The first signal held by ``deferred`` since the last call, if any (the rest are dropped:
-    one is enough to stop)."""
-    if not _State.pending:
-        return None
-    first = _State.pending[0]
-    _State.pending.clear()
-    return first
-
-
-def reset() -> None:
-    """Forget held signals and start over in mode 'raise' (each command, in a process that runs
-    several: tests)."""
-    _State.pending.clear()
-    set_mode("raise")
+    _S.listeners.append(listener)

@@ -1,16 +1,20 @@
 import os
+import signal
 
 import numpy as np
 import pytest
+
+from selfid_cli.signals import STOP_SIGNALS
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 @pytest.fixture(scope="session", autouse=True)
 def one_blas_thread():
-    """As every selfid command does (cli.main): small matrices lose to BLAS threads."""
-    from threadpoolctl import threadpool_limits
-    with threadpool_limits(limits=1):
+    """As every selfid command does (cli.main): small matrices lose to BLAS threads, and the
+    libraries loaded later (scipy's BLAS, sklearn's OpenMP) must get one thread too."""
+    from selfid_cli.threads import one_thread
+    with one_thread():
         yield
 
 
@@ -25,8 +29,13 @@ def cli(capsys):
     from selfid_cli.cli import main
 
     def run(*args):
-        with pytest.raises(SystemExit) as exc:
-            main([str(a) for a in args])
+        handlers = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}
+        try:
+            with pytest.raises(SystemExit) as exc:
+                main([str(a) for a in args])
+        finally:  # a command stopped by a signal leaves them ignored (the process would be exiting)
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
         out, err = capsys.readouterr()
         return exc.value.code, out, err
     return run

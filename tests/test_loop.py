@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 from fakes import LinearPlant
@@ -12,7 +14,8 @@ SQUARE = Trajectory("sq", np.array([[0, -3], [3, -3], [3, 3], [-3, 3], [-3, -3],
 
 def _run(plant, variant="default", seed=0, initial=12, traj=SQUARE):
     recs = []
-    r = Runner(plant, VARIANTS[variant], np.random.default_rng(seed), recs.append)
+    params = VARIANTS[variant] if isinstance(variant, str) else variant
+    r = Runner(plant, params, np.random.default_rng(seed), recs.append)
     r.explore(initial)
     r.trace(traj)
     return r, recs
@@ -68,8 +71,26 @@ def test_grasp_lost_ends_the_trace_with_its_status():
 
 @pytest.mark.parametrize("variant", ["default", "paper"])
 def test_same_seed_same_controls(variant):
-    a = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=3)[1] if isinstance(x, ControlRecord)]
-    b = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=3)[1] if isinstance(x, ControlRecord)]
-    c = [x.u for x in _run(LinearPlant(noise=0.05), variant, seed=4)[1] if isinstance(x, ControlRecord)]
+    # two keypoints, 15 steps each at most: the paper variant adapts often, and each update
+    # refits on a growing dataset
+    short = Trajectory("short", SQUARE.keypoints[:3])
+    p = VARIANTS[variant]
+    p = dataclasses.replace(p, loop=dataclasses.replace(p.loop, max_steps_per_keypoint=15))
+
+    def controls(seed):
+        return [x.u for x in _run(LinearPlant(noise=0.05), p, seed=seed, traj=short)[1]
+                if isinstance(x, ControlRecord)]
+    a, b, c = controls(3), controls(3), controls(4)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c)))
+
+
+def test_what_the_plant_reports_is_logged_as_a_plant_event_at_its_step():
+    class Knocked(LinearPlant):
+        def execute(self, u):
+            obs = super().execute(u)
+            return dataclasses.replace(obs, events=("knocked",)) if self.steps == 15 else obs
+
+    _, recs = _run(Knocked(noise=0.02))
+    evs = [x for x in recs if isinstance(x, EventRecord) and x.kind == "plant_event"]
+    assert [(e.t, e.message, e.data["step"]) for e in evs] == [(15, "knocked", 15)]

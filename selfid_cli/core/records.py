@@ -54,6 +54,7 @@ class EventKind(enum.StrEnum):
     TRACE_FAILED = "trace_failed"
     INTERRUPTED = "interrupted"
     DATASET_RECOVERED = "dataset_recovered"  # points of runs that never saved, back from the journal
+    PLANT_EVENT = "plant_event"
 
 
 @dataclasses.dataclass(frozen=True)
