@@ -15,6 +15,11 @@ Channels (JSON messages, jsonschema schemas)::
   /log              foxglove.Log          the same events as Foxglove log lines
   /summary          selfid.Summary        the run's metrics, at its end
 
+The mapping from records to messages (``messages``), their encoding (``encode``) and the
+channels with their schemas (``CHANNELS``, ``schema_data``) are defined here once; a live
+stream (selfid_cli/livestream.py) is handed, as the log's mirror, the very bytes written to
+the file, with the same log time.
+
 Crash safety: the writer flushes (finishes the chunk in progress and writes it out) after every
 executed action's observation, so a killed process loses at most the step in flight. A file
 that was never finished has no summary section; ``read_log`` then falls back to a non-seeking
@@ -27,7 +32,7 @@ import json
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from mcap.records import Channel, Message
@@ -100,26 +105,79 @@ def _pose_m(p_mm) -> dict:
     return {"position": {"x": p[0], "y": p[1], "z": p[2]}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
 
 
-class McapLog:
-    """A sink that writes records to an MCAP file, flushing after every action's observation."""
+def schema_data(schema_name: str) -> bytes:
+    """The jsonschema of a schema, as every sink registers it."""
+    return json.dumps(SCHEMAS[schema_name]).encode()
 
-    def __init__(self, path: str | Path, frame_id: str = "camera"):
+
+def encode(message: dict) -> bytes:
+    """A message as it is written (JSON, numpy values made plain)."""
+    return json.dumps(_jsonable(message)).encode()
+
+
+def messages(rec: Record, ns: int, frame: str = "camera") -> list[tuple[str, dict]]:
+    """The (topic, message) pairs a record becomes, in the order they are written."""
+    if isinstance(rec, ControlRecord):
+        return [("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
+                              "targets": rec.targets, "clipped": rec.clipped})]
+    if isinstance(rec, ObservationRecord):
+        out = [("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}),
+               ("/pom", {"timestamp": _stamp(ns), "frame_id": frame, "pose": _pose_m(rec.z)})]
+        if rec.z_true is not None:
+            out.append(("/pom_true", {"timestamp": _stamp(ns), "frame_id": frame, "pose": _pose_m(rec.z_true)}))
+        return out
+    if isinstance(rec, ReferenceRecord):
+        return [("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
+                                "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
+                                "error_true_mm": rec.error_true})]
+    if isinstance(rec, PlanRecord):
+        out = [("/mpc/best", {"timestamp": _stamp(ns), "frame_id": frame, "poses": [_pose_m(p) for p in rec.best]})]
+        if rec.rollouts is not None:
+            out.append(("/mpc/rollouts", {"t": rec.t, "rollouts_mm": rec.rollouts}))
+        return out
+    if isinstance(rec, EventRecord):
+        out = [("/event", {"t": rec.t, "kind": rec.kind, "message": rec.message, "data": rec.data}),
+               ("/log", {"timestamp": _stamp(ns), "level": _LOG_LEVEL.get(rec.kind, 2),
+                         "message": f"[{rec.kind}] {rec.message}", "name": "selfid", "file": "", "line": 0})]
+        if rec.kind == "trace_started":
+            out.append(("/trajectory", {"timestamp": _stamp(ns), "frame_id": frame,
+                                        "poses": [_pose_m(p) for p in rec.data.get("keypoints", [])]}))
+        return out
+    raise TypeError(f"not a record: {rec!r}")
+
+
+class Mirror(Protocol):
+    """What else receives every message the log writes (the live stream)."""
+
+    def publish(self, topic: str, log_time_ns: int, data: bytes) -> None: ...
+
+
+class McapLog:
+    """A sink that writes records to an MCAP file, flushing after every action's observation.
+
+    ``mirror``, if given, is handed each message right after it is written: the same topic,
+    log time and bytes.
+    """
+
+    def __init__(self, path: str | Path, frame_id: str = "camera", mirror: Mirror | None = None):
         self.path = Path(path)
         self._file = open(self.path, "wb")
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="selfid")
         self._frame = frame_id
+        self._mirror = mirror
         self._channels: dict[str, int] = {}
         for topic, schema_name in CHANNELS.items():
-            sid = self._writer.register_schema(schema_name, "jsonschema",
-                                               json.dumps(SCHEMAS[schema_name]).encode())
+            sid = self._writer.register_schema(schema_name, "jsonschema", schema_data(schema_name))
             self._channels[topic] = self._writer.register_channel(topic, "json", sid)
         self._closed = False
 
     def write(self, topic: str, message: dict, log_time_ns: int | None = None) -> None:
         ns = time.time_ns() if log_time_ns is None else log_time_ns
-        self._writer.add_message(self._channels[topic], log_time=ns, data=json.dumps(_jsonable(message)).encode(),
-                                 publish_time=ns)
+        data = encode(message)
+        self._writer.add_message(self._channels[topic], log_time=ns, data=data, publish_time=ns)
+        if self._mirror is not None:
+            self._mirror.publish(topic, ns, data)
 
     def flush(self) -> None:
         self._writer.flush()
@@ -130,34 +188,10 @@ class McapLog:
 
     def __call__(self, rec: Record) -> None:
         ns = time.time_ns()
-        if isinstance(rec, ControlRecord):
-            self.write("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
-                                    "targets": rec.targets, "clipped": rec.clipped}, ns)
-        elif isinstance(rec, ObservationRecord):
-            self.write("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}, ns)
-            self.write("/pom", {"timestamp": _stamp(ns), "frame_id": self._frame, "pose": _pose_m(rec.z)}, ns)
-            if rec.z_true is not None:
-                self.write("/pom_true", {"timestamp": _stamp(ns), "frame_id": self._frame,
-                                         "pose": _pose_m(rec.z_true)}, ns)
-            self.flush()  # the flush policy: everything up to this observation is on disk
-        elif isinstance(rec, ReferenceRecord):
-            self.write("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
-                                      "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
-                                      "error_true_mm": rec.error_true}, ns)
-        elif isinstance(rec, PlanRecord):
-            self.write("/mpc/best", {"timestamp": _stamp(ns), "frame_id": self._frame,
-                                     "poses": [_pose_m(p) for p in rec.best]}, ns)
-            if rec.rollouts is not None:
-                self.write("/mpc/rollouts", {"t": rec.t, "rollouts_mm": rec.rollouts}, ns)
-        elif isinstance(rec, EventRecord):
-            self.write("/event", {"t": rec.t, "kind": rec.kind, "message": rec.message, "data": rec.data}, ns)
-            self.write("/log", {"timestamp": _stamp(ns), "level": _LOG_LEVEL.get(rec.kind, 2),
-                                "message": f"[{rec.kind}] {rec.message}", "name": "selfid", "file": "", "line": 0}, ns)
-            if rec.kind == "trace_started":
-                kps = rec.data.get("keypoints", [])
-                self.write("/trajectory", {"timestamp": _stamp(ns), "frame_id": self._frame,
-                                           "poses": [_pose_m(p) for p in kps]}, ns)
-            self.flush()
+        for topic, message in messages(rec, ns, self._frame):
+            self.write(topic, message, ns)
+        if isinstance(rec, (ObservationRecord, EventRecord)):
+            self.flush()  # the flush policy: everything up to this observation (or event) is on disk
 
     def summary(self, metrics: dict) -> None:
         self.write("/summary", metrics)
