@@ -7,7 +7,7 @@ Channels (JSON messages, jsonschema schemas)::
   /observation      selfid.Observation    every POM observation: measured and (sim) true, mm
   /pom              foxglove.PoseInFrame  measured POM, metres, frame 'camera' (for Foxglove)
   /pom_true         foxglove.PoseInFrame  true POM (simulation only)
-  /reference        selfid.Reference      at each MPC step: keypoint, nearest waypoint, error
+  /reference        selfid.Reference      at each MPC step: keypoint, nearest waypoint, error, gamma
   /trajectory       foxglove.PosesInFrame the keypoints of a trace, once at its start
   /mpc/best         foxglove.PosesInFrame the chosen rollout at each MPC step
   /mpc/rollouts     selfid.Rollouts       all Q rollouts (only with loop.log_all_rollouts)
@@ -58,7 +58,7 @@ SCHEMAS: dict[str, dict] = {
     "selfid.Reference": {"type": "object", "properties": {
         "t": {"type": "integer"}, "keypoint_index": {"type": "integer"}, "keypoint_mm": _VEC,
         "waypoint_mm": _VEC, "j_star": {"type": "integer"}, "error_mm": {"type": "number"},
-        "error_true_mm": {"type": ["number", "null"]}}},
+        "error_true_mm": {"type": ["number", "null"]}, "gamma_mm": {"type": ["number", "null"]}}},
     "selfid.Rollouts": {"type": "object", "properties": {
         "t": {"type": "integer"}, "rollouts_mm": {"type": "array", "items": {"type": "array", "items": _VEC}}}},
     "selfid.Event": {"type": "object", "properties": {
@@ -129,7 +129,7 @@ def messages(rec: Record, ns: int, frame: str = "camera") -> list[tuple[str, dic
     if isinstance(rec, ReferenceRecord):
         return [("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
                                 "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
-                                "error_true_mm": rec.error_true})]
+                                "error_true_mm": rec.error_true, "gamma_mm": rec.gamma})]
     if isinstance(rec, PlanRecord):
         out = [("/mpc/best", {"timestamp": _stamp(ns), "frame_id": frame, "poses": [_pose_m(p) for p in rec.best]})]
         if rec.rollouts is not None:

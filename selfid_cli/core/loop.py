@@ -294,7 +294,7 @@ class Runner:
         self.state.errors.append(eps)
         self.state.errors_true.append(eps_true)
         j = int(np.argmin(np.linalg.norm(W2 - obs.z[:2], axis=1)))
-        self.sink(ReferenceRecord(self.state.t, i, x_i, W[j], j, eps, eps_true))
+        self.sink(ReferenceRecord(self.state.t, i, x_i, W[j], j, eps, eps_true, lp.gamma))
         if eps > lp.gamma and lp.b > 0:  # Alg. 1 lines 8-9
             self.state.updates += 1
             self.event(EventKind.UPDATE_TRIGGERED, f"error {eps:.2f} mm > gamma {lp.gamma} mm: {lp.b} adapting actions",

@@ -77,7 +77,8 @@ class ObservationRecord:
 @dataclasses.dataclass(frozen=True)
 class ReferenceRecord:
     """The reference at an MPC step: keypoint i (1-based, x_i), its segment's nearest waypoint to
-    the POM after the step, and the manipulation error (Eq. 7, plane) measured and true."""
+    the POM after the step, the manipulation error (Eq. 7, plane) measured and true, and the
+    threshold gamma it is compared with (Alg. 1 line 8)."""
 
     t: int
     keypoint_index: int
@@ -86,6 +87,7 @@ class ReferenceRecord:
     j_star: int
     error: float
     error_true: float | None
+    gamma: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
