@@ -14,6 +14,7 @@ from selfid_cli import config as configmod
 from selfid_cli.core.loop import split_initial
 from selfid_cli.errors import UserError
 from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
+from selfid_cli.mcaplog import Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
@@ -167,22 +168,24 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
 
 
 def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg = None, variant: str | None = None,
-            backend: str | None = None, seed: int = 0, progress: Progress = no_progress, condition: str = "") -> Outcome:
-    return execute(plan_explore(session_dir, obj, initial, config, variant, backend, seed, condition), progress)
+            backend: str | None = None, seed: int = 0, progress: Progress = no_progress, condition: str = "",
+            live: Mirror | None = None) -> Outcome:
+    return execute(plan_explore(session_dir, obj, initial, config, variant, backend, seed, condition), progress, live)
 
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "") -> Outcome:
+          progress: Progress = no_progress, create: bool = False, condition: str = "",
+          live: Mirror | None = None) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition), progress)
+                              create, condition), progress, live)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "") -> Outcome:
+             progress: Progress = no_progress, condition: str = "", live: Mirror | None = None) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition), progress)
+                                 any_backend, condition), progress, live)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

@@ -40,6 +40,9 @@ VariantOpt = typer.Option(None, "--variant", help="Algorithm preset: 'default' o
 BackendOpt = typer.Option(None, "--backend", "-b", help="'sim' (MuJoCo, default), 'hardware', or any registered backend.")
 SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (plant noise, exploration, MPC).")
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
+                       help="Stream the run to Foxglove while it runs: a WebSocket server on 127.0.0.1:PORT "
+                            "(8765 if no port given; see docs/logs.md). Needs the extra 'live'.")
 
 
 def _version(value: bool) -> None:
@@ -78,18 +81,30 @@ def _with_progress(quiet: bool, fn):
         return fn(prog)
 
 
+def _with_live(port: int | None, fn):
+    """fn(live): the live stream started first (a port in use stops here, nothing written), else None."""
+    if port is None:
+        return fn(None)
+    from selfid_cli.livestream import LiveStream
+    with LiveStream(port) as live:
+        err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
+                  "layout configs/foxglove/selfid-live.json)", markup=False)
+        return fn(live)
+
+
 @app.command()
 def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
-            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt,
+            live: int | None = LiveOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.explore(session, obj, initial, config, variant,
-                                                                _backend(backend), seed, progress=p))
+    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.explore(
+        session, obj, initial, config, variant, _backend(backend), seed, progress=p, live=lv)))
     _finish(outcome)
 
 
@@ -102,15 +117,15 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          quiet: bool = QuietOpt) -> None:
+          quiet: bool = QuietOpt, live: int | None = LiveOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions).
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
-                                                              _backend(backend), seed, any_backend, progress=p,
-                                                              create=create))
+    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.trace(
+        trajectory, session, obj, initial, config, variant, _backend(backend), seed, any_backend, progress=p,
+        create=create, live=lv)))
     _finish(outcome)
 
 
@@ -122,11 +137,12 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             quiet: bool = QuietOpt) -> None:
+             quiet: bool = QuietOpt, live: int | None = LiveOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 _backend(backend), seed, any_backend, progress=p))
+    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.transfer(
+        source, session, obj, trajectory, config, variant, _backend(backend), seed, any_backend, progress=p,
+        live=lv)))
     _finish(outcome)
 
 
@@ -192,8 +208,23 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
     emulate.run(ids, baud, seconds, frames_dir, frame_count, out=out, err=err)
 
 
+def _live_port_optional(args: list[str]) -> list[str]:
+    """`--live` without a port number means the default port (typer has no optional option values)."""
+    if "--live" not in args:
+        return args
+    from selfid_cli.livestream import DEFAULT_PORT
+    out: list[str] = []
+    for i, a in enumerate(args):
+        out.append(a)
+        if a == "--":
+            return out + args[i + 1:]
+        if a == "--live" and (i + 1 == len(args) or not args[i + 1].isdigit()):
+            out.append(str(DEFAULT_PORT))
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
-    args = sys.argv[1:] if argv is None else argv
+    args = _live_port_optional(sys.argv[1:] if argv is None else list(argv))
     command = typer.main.get_command(app)
     try:
         # the matrices here are small (tens of points): BLAS threads cost far more than they save

@@ -25,7 +25,7 @@ from selfid_cli.core.plant import GraspLost, Plant, PlantFault
 from selfid_cli.core.records import EventKind, EventRecord, Record, RunStatus
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
-from selfid_cli.mcaplog import McapLog
+from selfid_cli.mcaplog import McapLog, Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
@@ -106,8 +106,8 @@ class CommandRun:
     """The run of one plan on an open, locked session (see the module docstring)."""
 
     def __init__(self, session: Session, plan: RunPlan, progress: Progress,
-                 dataset: Dataset | None, model: ManipulationModel | None):
-        self.session, self.plan, self.progress = session, plan, progress
+                 dataset: Dataset | None, model: ManipulationModel | None, live: Mirror | None = None):
+        self.session, self.plan, self.progress, self.live = session, plan, progress, live
         self.dataset, self.model = dataset, model
         self.runner: Runner | None = None
         self.plant: Plant | None = None
@@ -123,7 +123,7 @@ class CommandRun:
         info = dataclasses.replace(info, run=self.run["name"])
         self.log_path = self.session.log_path(self.run)
         try:
-            self.log = McapLog(self.log_path)
+            self.log = McapLog(self.log_path, mirror=self.live)
             plant_seed, alg_seed = np.random.SeedSequence([plan.seed, self.run["id"]]).spawn(2)
             self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
                               {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
@@ -206,8 +206,9 @@ def _open_session(plan: RunPlan) -> Session:
     return Session.open(plan.session_dir)
 
 
-def execute(plan: RunPlan, progress: Progress = no_progress) -> Outcome:
-    """Run a plan: open or create its session, lock it, load, run, save (see CommandRun)."""
+def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None = None) -> Outcome:
+    """Run a plan: open or create its session, lock it, load, run, save (see CommandRun).
+    ``live``: a mirror of the run's log (a selfid_cli.livestream.LiveStream), or None."""
     session = _open_session(plan)
     with session.lock():
         if plan.start_from is not None:
@@ -227,7 +228,7 @@ def execute(plan: RunPlan, progress: Progress = no_progress) -> Outcome:
             info = dataclasses.replace(info, initial=0, model_points=len(dataset) if dataset is not None else 0)
         elif plan.start_from is None:
             info = dataclasses.replace(info, model_from=None)
-        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model)
+        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, live)
         with run:
             run.body()
     assert run.outcome is not None

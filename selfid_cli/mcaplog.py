@@ -117,33 +117,34 @@ def encode(message: dict) -> bytes:
 
 def messages(rec: Record, ns: int, frame: str = "camera") -> list[tuple[str, dict]]:
     """The (topic, message) pairs a record becomes, in the order they are written."""
+    out: list[tuple[str, dict]] = []
     if isinstance(rec, ControlRecord):
-        return [("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
-                              "targets": rec.targets, "clipped": rec.clipped})]
-    if isinstance(rec, ObservationRecord):
-        out = [("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}),
-               ("/pom", {"timestamp": _stamp(ns), "frame_id": frame, "pose": _pose_m(rec.z)})]
+        out.append(("/control", {"t": rec.t, "phase": rec.phase, "u": rec.u, "applied": rec.applied,
+                                 "targets": rec.targets, "clipped": rec.clipped}))
+    elif isinstance(rec, ObservationRecord):
+        out.append(("/observation", {"t": rec.t, "z_mm": rec.z, "z_true_mm": rec.z_true}))
+        out.append(("/pom", {"timestamp": _stamp(ns), "frame_id": frame, "pose": _pose_m(rec.z)}))
         if rec.z_true is not None:
             out.append(("/pom_true", {"timestamp": _stamp(ns), "frame_id": frame, "pose": _pose_m(rec.z_true)}))
-        return out
-    if isinstance(rec, ReferenceRecord):
-        return [("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
-                                "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
-                                "error_true_mm": rec.error_true, "gamma_mm": rec.gamma})]
-    if isinstance(rec, PlanRecord):
-        out = [("/mpc/best", {"timestamp": _stamp(ns), "frame_id": frame, "poses": [_pose_m(p) for p in rec.best]})]
+    elif isinstance(rec, ReferenceRecord):
+        out.append(("/reference", {"t": rec.t, "keypoint_index": rec.keypoint_index, "keypoint_mm": rec.keypoint,
+                                   "waypoint_mm": rec.waypoint, "j_star": rec.j_star, "error_mm": rec.error,
+                                   "error_true_mm": rec.error_true, "gamma_mm": rec.gamma}))
+    elif isinstance(rec, PlanRecord):
+        out.append(("/mpc/best", {"timestamp": _stamp(ns), "frame_id": frame,
+                                  "poses": [_pose_m(p) for p in rec.best]}))
         if rec.rollouts is not None:
             out.append(("/mpc/rollouts", {"t": rec.t, "rollouts_mm": rec.rollouts}))
-        return out
-    if isinstance(rec, EventRecord):
-        out = [("/event", {"t": rec.t, "kind": rec.kind, "message": rec.message, "data": rec.data}),
-               ("/log", {"timestamp": _stamp(ns), "level": _LOG_LEVEL.get(rec.kind, 2),
-                         "message": f"[{rec.kind}] {rec.message}", "name": "selfid", "file": "", "line": 0})]
+    elif isinstance(rec, EventRecord):
+        out.append(("/event", {"t": rec.t, "kind": rec.kind, "message": rec.message, "data": rec.data}))
+        out.append(("/log", {"timestamp": _stamp(ns), "level": _LOG_LEVEL.get(rec.kind, 2),
+                             "message": f"[{rec.kind}] {rec.message}", "name": "selfid", "file": "", "line": 0}))
         if rec.kind == "trace_started":
             out.append(("/trajectory", {"timestamp": _stamp(ns), "frame_id": frame,
                                         "poses": [_pose_m(p) for p in rec.data.get("keypoints", [])]}))
-        return out
-    raise TypeError(f"not a record: {rec!r}")
+    else:
+        raise TypeError(f"not a record: {rec!r}")
+    return out
 
 
 class Mirror(Protocol):

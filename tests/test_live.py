@@ -1,0 +1,220 @@
+"""The live view (--live): the stream carries exactly what the log gets, and never changes the run.
+
+The WebSocket tests use a real client (the websockets package) against the Foxglove SDK's
+server on 127.0.0.1, port 0 (a free one), and the toy backend. Nothing is timed: each step
+waits for an event (the client's advertisements, the server's subscriptions, the last message).
+"""
+
+import json
+import socket
+import struct
+import threading
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from selfid_cli import app as core_app
+from selfid_cli.core.records import ControlRecord, Phase
+from selfid_cli.mcaplog import CHANNELS, read_log
+from selfid_cli.session import Session
+
+LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
+WAIT = 60.0  # seconds: a bound on waiting for an event, never a sleep
+
+
+@pytest.fixture
+def traj(tmp_path):
+    f = tmp_path / "line.yaml"
+    f.write_text(LINE)
+    return str(f)
+
+
+def _trace(traj, session, **kw):
+    return core_app.trace(traj, str(session), backend="toy", initial=8, seed=5, create=True, **kw)
+
+
+def _mcap(path):
+    """The file's channels {topic: (encoding, schema name, schema encoding, schema)} and its
+    messages [(topic, log time, bytes)] in the order they were written."""
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        channels = {c.topic: (c.message_encoding, summary.schemas[c.schema_id].name,
+                              summary.schemas[c.schema_id].encoding, summary.schemas[c.schema_id].data.decode())
+                    for c in summary.channels.values()}
+        msgs = [(ch.topic, m.log_time, m.data) for _s, ch, m in reader.iter_messages(log_time_order=False)]
+    return channels, msgs
+
+
+class _Mirror:
+    def __init__(self):
+        self.got = []
+
+    def publish(self, topic, log_time_ns, data):
+        self.got.append((topic, log_time_ns, data))
+
+
+def test_the_logs_mirror_is_handed_every_message_as_written(toy, traj, tmp_path):
+    mirror = _Mirror()
+    out = _trace(traj, tmp_path / "s", live=mirror)
+    assert out.status == "finished"
+    _channels, msgs = _mcap(out.log)
+    assert mirror.got == msgs
+    assert {t for t, _, _ in msgs} >= {"/run", "/control", "/pom", "/trajectory", "/mpc/best", "/log", "/summary"}
+
+
+def test_reference_messages_carry_gamma(toy, traj, tmp_path):
+    out = _trace(traj, tmp_path / "s")
+    refs = read_log(out.log)["reference"]
+    assert refs and all(r["gamma_mm"] == 2.0 for r in refs)  # loop.gamma's default
+
+
+# -- a Foxglove WebSocket client ------------------------------------------------------------
+
+class Client(threading.Thread):
+    """Connects, takes the channel advertisements, subscribes to every channel and collects the
+    messages (topic, log time, bytes) until one satisfies ``until(topic, message)`` (default: the
+    run's summary); then it disconnects."""
+
+    def __init__(self, url, until=lambda topic, message: topic == "/summary"):
+        super().__init__(daemon=True)
+        self.url, self.until = url, until
+        self.advertised: dict[str, dict] = {}
+        self.messages: list[tuple[str, int, bytes]] = []
+        self.subscribed, self.done = threading.Event(), threading.Event()
+        self.error: BaseException | None = None
+
+    def run(self):
+        from websockets.sync.client import connect
+        try:
+            with connect(self.url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"], open_timeout=WAIT) as ws:
+                by_id = {}
+                while len(by_id) < len(CHANNELS):
+                    m = json.loads(ws.recv(timeout=WAIT))
+                    if m["op"] == "advertise":
+                        by_id.update({c["id"]: c for c in m["channels"]})
+                self.advertised = {c["topic"]: c for c in by_id.values()}
+                ids = list(by_id)
+                subs = {i: by_id[cid]["topic"] for i, cid in enumerate(ids)}
+                ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                    {"id": i, "channelId": cid} for i, cid in enumerate(ids)]}))
+                self.subscribed.set()
+                while True:
+                    m = ws.recv(timeout=WAIT)
+                    if isinstance(m, bytes) and m[0] == 1:  # message data: op, subscription id, log time
+                        sub, ns = struct.unpack_from("<IQ", m, 1)
+                        self.messages.append((subs[sub], ns, bytes(m[13:])))
+                        if self.until(subs[sub], json.loads(m[13:])):
+                            return
+        except BaseException as exc:  # handed to the test
+            self.error = exc
+        finally:
+            self.subscribed.set()
+            self.done.set()
+
+
+def _everything(topics):
+    return topics == set(CHANNELS)
+
+
+def _nothing(topics):
+    return not topics
+
+
+@pytest.fixture
+def live():
+    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
+    pytest.importorskip("websockets")
+    from selfid_cli.livestream import LiveStream
+    with LiveStream(0, backlog=100_000) as stream:  # a backlog the whole run fits in: no drops
+        yield stream
+
+
+def _join(stream, **kw):
+    client = Client(stream.url, **kw)
+    client.start()
+    assert client.subscribed.wait(WAIT) and client.error is None, client.error
+    assert stream.wait_until(_everything, WAIT)  # the server routes every channel to it now
+    return client
+
+
+def test_a_websocket_client_receives_the_logs_channels_and_messages(toy, traj, tmp_path, live):
+    client = _join(live)
+    out = _trace(traj, tmp_path / "s", live=live)
+    assert out.status == "finished"
+    assert client.done.wait(WAIT) and client.error is None, client.error
+    channels, msgs = _mcap(out.log)
+    advertised = {t: (c["encoding"], c["schemaName"], c["schemaEncoding"], c["schema"])
+                  for t, c in client.advertised.items()}
+    assert advertised == channels  # the same topics, encodings and schemas
+    assert client.messages == msgs  # every message, in order, same bytes, same log time
+    assert channels["/pom"][1] == "foxglove.PoseInFrame" and channels["/log"][1] == "foxglove.Log"
+
+
+def _comparable(log):
+    """What a run did, without its times and paths: controls, observations, references, plans, events."""
+    return {"control": log["control"], "observation": log["observation"], "reference": log["reference"],
+            "best": [m["poses"] for m in log["mpc/best"]], "trajectory": [m["poses"] for m in log["trajectory"]],
+            "event": log["event"]}
+
+
+def test_a_late_client_and_a_leaving_client_change_nothing(toy, traj, tmp_path, live):
+    base = _trace(traj, tmp_path / "base")
+
+    def first_mpc_control(topic, message):
+        return topic == "/control" and message["phase"] == "mpc"
+
+    early = _join(live, until=first_mpc_control)  # leaves once it has the first MPC step's control
+    late = None
+    mpc_steps = 0
+
+    def progress(rec):  # runs in the run's thread, after the record is logged (and streamed)
+        nonlocal late, mpc_steps
+        if isinstance(rec, ControlRecord) and rec.phase == Phase.MPC:
+            mpc_steps += 1
+            if mpc_steps == 1:  # the early client leaves
+                assert early.done.wait(WAIT) and live.wait_until(_nothing, WAIT)
+            elif mpc_steps == 3:  # a late one joins
+                late = _join(live)
+
+    out = _trace(traj, tmp_path / "live", live=live, progress=progress)
+    assert out.status == base.status == "finished"
+    assert late is not None and late.done.wait(WAIT) and late.error is None and early.error is None
+
+    # the run is the same as without any client: its log and its saved dataset
+    assert _comparable(read_log(out.log)) == _comparable(read_log(base.log))
+    d_live, d_base = Session.open(tmp_path / "live").load_dataset(), Session.open(tmp_path / "base").load_dataset()
+    assert np.array_equal(d_live.U, d_base.U) and np.array_equal(d_live.dZ, d_base.dZ)
+
+    _channels, msgs = _mcap(out.log)
+    controls = [i for i, (t, _, data) in enumerate(msgs) if t == "/control" and json.loads(data)["phase"] == "mpc"]
+    # the early client got everything up to its leaving, and nothing after
+    assert early.messages == msgs[:controls[0] + 1]
+    # the late one: the run and the reference path first (written before it came), then
+    # everything from the record after the one it joined at, to the end
+    first = {t: (ns, data) for t, ns, data in msgs if t in ("/run", "/trajectory")}
+    assert sorted(late.messages[:2]) == sorted((t, *v) for t, v in first.items())
+    assert late.messages[2:] == msgs[controls[2] + 1:]
+
+
+def test_live_on_a_port_in_use_is_one_line_and_nothing_is_written(toy, traj, tmp_path, cli):
+    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code, out, err = cli("trace", traj, "--session", tmp_path / "s", "--create", "--backend", "toy",
+                             "--initial", "8", "-q", "--live", port)
+    assert code == 2 and out == ""
+    assert err.strip().count("\n") == 0 and f"port {port} is in use" in err
+    assert not (tmp_path / "s").exists()
+
+
+def test_live_without_the_sdk_is_one_line(toy, traj, tmp_path, cli, monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "foxglove", None)  # as if not installed: import fails
+    code, out, err = cli("explore", "--session", tmp_path / "s", "--backend", "toy", "--initial", "8", "--live")
+    assert code == 2 and out == ""
+    assert err.strip() == "selfid: error: --live needs the foxglove-sdk package: pip install 'selfid[live]'"
+    assert not (tmp_path / "s").exists()
