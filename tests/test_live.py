@@ -5,10 +5,12 @@ server on 127.0.0.1, port 0 (a free one), and the toy backend. Nothing is timed:
 waits for an event (the client's advertisements, the server's subscriptions, the last message).
 """
 
+import importlib.util
 import json
 import socket
 import struct
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,10 +18,12 @@ from mcap.reader import make_reader
 
 from selfid_cli import app as core_app
 from selfid_cli.core.records import ControlRecord, Phase
-from selfid_cli.mcaplog import CHANNELS, read_log
+from selfid_cli.mcaplog import CHANNELS, iter_log, read_log
 from selfid_cli.session import Session
 
 LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
+ROOT = Path(__file__).resolve().parent.parent
+LAYOUT = ROOT / "configs" / "foxglove" / "selfid-live.json"
 WAIT = 60.0  # seconds: a bound on waiting for an event, never a sleep
 
 
@@ -218,3 +222,61 @@ def test_live_without_the_sdk_is_one_line(toy, traj, tmp_path, cli, monkeypatch)
     assert code == 2 and out == ""
     assert err.strip() == "selfid: error: --live needs the foxglove-sdk package: pip install 'selfid[live]'"
     assert not (tmp_path / "s").exists()
+
+
+# -- the shipped layout ---------------------------------------------------------------------
+
+def _renderer():
+    spec = importlib.util.spec_from_file_location("render_layout", ROOT / "scripts" / "render_layout.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _reads(layout):
+    """(panel, message path or topic) for everything the layout's panels read."""
+    for pid, cfg in layout["configById"].items():
+        kind = pid.split("!")[0]
+        if kind in ("Plot", "StateTransitions"):
+            for series in cfg["paths"]:
+                yield pid, series["value"]
+                if series.get("xValuePath"):
+                    yield pid, series["xValuePath"]
+            if cfg.get("xAxisPath"):
+                yield pid, cfg["xAxisPath"]["value"]
+        elif kind == "3D":
+            yield from ((pid, topic) for topic in cfg["topics"])
+        elif kind == "RosOut":
+            yield pid, cfg["topicToRender"]
+
+
+def _panels(node):
+    return [node] if isinstance(node, str) else _panels(node["first"]) + _panels(node["second"])
+
+
+def test_the_shipped_layout_reads_only_what_the_log_has_and_renders(toy, traj, tmp_path):
+    layout = json.loads(LAYOUT.read_text())
+    assert sorted(_panels(layout["layout"])) == sorted(layout["configById"])
+    r = _renderer()
+    out = _trace(traj, tmp_path / "s")
+    by_topic = {}
+    for topic, _ns, msg in iter_log(out.log):
+        by_topic.setdefault(topic, []).append(msg)
+    read = {}
+    for pid, path in _reads(layout):
+        topic, tokens = r.split_path(path)  # a topic of the log, then fields
+        assert by_topic.get(topic), f"{pid}: {path}: the log has nothing on {topic}"
+        for msg in by_topic[topic]:
+            values = r.evaluate(msg, tokens)
+            assert values, f"{pid}: {path}"
+            if pid.startswith("Plot!"):
+                assert all(isinstance(v, (int, float)) for v in values), f"{pid}: {path}: {values}"
+        read.setdefault(pid.split("!")[0], set()).add(path)
+    # what the view is for: the POM against the reference path and the MPC's chosen rollout
+    # (3D, Foxglove's pose schemas), the error over time with gamma, the events
+    assert {"/pom", "/trajectory", "/mpc/best"} <= read["3D"]
+    assert all(CHANNELS[t] in ("foxglove.PoseInFrame", "foxglove.PosesInFrame") for t in read["3D"])
+    assert {"/reference.error_mm", "/reference.gamma_mm"} <= read["Plot"]
+    assert read["RosOut"] == {"/log"} and CHANNELS["/log"] == "foxglove.Log"
+    png = r.render(LAYOUT, out.log, tmp_path / "view.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
