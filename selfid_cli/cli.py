@@ -81,15 +81,24 @@ def _with_progress(quiet: bool, fn):
         return fn(prog)
 
 
-def _with_live(port: int | None, fn):
-    """fn(live): the live stream started first (a port in use stops here, nothing written), else None."""
+def _run(quiet: bool, port: int | None, fn):
+    """fn(progress, live) under the progress bar. With --live the stream is started first (a port
+    in use stops here, before anything is written) and its address shown once the run starts
+    (so that a bad input is still one line)."""
     if port is None:
-        return fn(None)
+        return _with_progress(quiet, lambda p: fn(p, None))
     from selfid_cli.livestream import LiveStream
     with LiveStream(port) as live:
-        err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
-                  "layout configs/foxglove/selfid-live.json)", markup=False)
-        return fn(live)
+        shown = False
+
+        def announce(progress, rec):
+            nonlocal shown
+            if not shown:
+                shown = True
+                err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
+                          "layout configs/foxglove/selfid-live.json)", markup=False)
+            progress(rec)
+        return _with_progress(quiet, lambda p: fn(lambda rec: announce(p, rec), live))
 
 
 @app.command()
@@ -103,8 +112,8 @@ def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
     from selfid_cli import app as core_app
-    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.explore(
-        session, obj, initial, config, variant, _backend(backend), seed, progress=p, live=lv)))
+    outcome = _run(quiet, live, lambda p, lv: core_app.explore(session, obj, initial, config, variant,
+                                                                 _backend(backend), seed, progress=p, live=lv))
     _finish(outcome)
 
 
@@ -123,9 +132,9 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     Uses the session's model; a session without one explores first (--initial actions).
     """
     from selfid_cli import app as core_app
-    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.trace(
-        trajectory, session, obj, initial, config, variant, _backend(backend), seed, any_backend, progress=p,
-        create=create, live=lv)))
+    outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
+                                                               _backend(backend), seed, any_backend, progress=p,
+                                                               create=create, live=lv))
     _finish(outcome)
 
 
@@ -140,9 +149,9 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              quiet: bool = QuietOpt, live: int | None = LiveOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
-    outcome = _with_live(live, lambda lv: _with_progress(quiet, lambda p: core_app.transfer(
-        source, session, obj, trajectory, config, variant, _backend(backend), seed, any_backend, progress=p,
-        live=lv)))
+    outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
+                                                                  _backend(backend), seed, any_backend, progress=p,
+                                                                  live=lv))
     _finish(outcome)
 
 

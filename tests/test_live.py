@@ -215,6 +215,16 @@ def test_live_on_a_port_in_use_is_one_line_and_nothing_is_written(toy, traj, tmp
     assert not (tmp_path / "s").exists()
 
 
+def test_live_from_the_command_line_shows_the_address_and_bad_input_stays_one_line(toy, traj, tmp_path, cli):
+    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
+    code, out, err = cli("trace", traj, "--session", tmp_path / "s", "--create", "--backend", "toy",
+                         "--initial", "8", "-q", "--live", "0")
+    assert code == 0 and "status    finished" in out
+    assert err.startswith("live      ws://127.0.0.1:") and err.count("\n") == 1
+    code, out, err = cli("trace", tmp_path / "missing.yaml", "--session", tmp_path / "s", "--live")
+    assert code == 2 and err.count("\n") == 1 and err.startswith("selfid: error: ")
+
+
 def test_live_without_the_sdk_is_one_line(toy, traj, tmp_path, cli, monkeypatch):
     import sys
     monkeypatch.setitem(sys.modules, "foxglove", None)  # as if not installed: import fails
