@@ -6,7 +6,7 @@
 the same log time (``McapLog(..., mirror=stream)``); nothing is encoded twice.
 
 Streaming never changes the run: with no client subscribed a message costs a check in the SDK
-(about a microsecond); a slow client loses its oldest messages, never slows the writer; a client
+(about two microseconds, benchmarks/live_overhead.py); a slow client loses its oldest messages, never slows the writer; a client
 that connects or leaves only changes who receives. One that subscribes late is sent the latest
 ``/run`` and ``/trajectory`` (the run and its reference path, each written once) at the next
 message, so its view shows the path; clients already subscribed to them receive those again.
@@ -17,6 +17,7 @@ from __future__ import annotations
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
@@ -95,12 +96,12 @@ class LiveStream:
         with self._changed:
             self._changed.notify_all()
 
-    # -- for callers that wait on clients (tests, benchmarks) -------------------------------
+    # -- for callers that wait on clients (the tests) ----------------------------------------
     def subscribed(self) -> set[str]:
         """The topics that at least one client receives now."""
         return {t for t, ch in self._channels.items() if ch.has_sinks()}
 
-    def wait_until(self, predicate, timeout: float = 30.0) -> bool:
+    def wait_until(self, predicate: Callable[[set[str]], bool], timeout: float = 30.0) -> bool:
         """Wait until ``predicate(self.subscribed())`` holds (re-checked as clients come and go)."""
         deadline = time.monotonic() + timeout
         with self._changed:
