@@ -13,13 +13,14 @@ from typing import Any
 
 from selfid_cli import config as configmod
 from selfid_cli.core.loop import split_initial
+from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
 from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
 from selfid_cli.mcaplog import Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
-from selfid_cli.trajectory_file import load_trajectory
+from selfid_cli.trajectory_file import check_scale, load_trajectory
 
 ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
 
@@ -72,6 +73,11 @@ def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed:
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, **kw)
 
 
+def _trajectory(spec: str, cfg: configmod.RunConfig, mode: str | None, scale: float) -> Trajectory:
+    """The trajectory file read with the configuration's reachable box (waypoints are checked)."""
+    return load_trajectory(spec, scale=scale, mode=mode, box=cfg.algorithm.waypoints.box_mm)
+
+
 def _new_folder(session_dir: str, what: str) -> None:
     p = Path(session_dir)
     if p.exists() and (not p.is_dir() or any(p.iterdir())):
@@ -102,13 +108,15 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
 
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
-               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "") -> RunPlan:
+               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
+               mode: str | None = None, scale: float = 1.0) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
-    all in this one run (one log), as the sweep's cells do.
+    all in this one run (one log), as the sweep's cells do. ``mode`` (path or waypoints)
+    overrides the trajectory file's; ``scale`` multiplies its keypoints.
     """
-    traj = load_trajectory(trajectory)
+    check_scale(scale)
     _check_seed(seed)
     if initial < 0:
         raise UserError(f"--initial must be >= 0, got {initial}")
@@ -131,21 +139,24 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
             raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
         setup = _setup(cfg, ref, seed)
         model_from = None
+    traj = _trajectory(trajectory, cfg, mode, scale)
     info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
-                 model_from=model_from, condition=condition)
+                 model_from=model_from, condition=condition, mode=traj.mode, scale=scale)
     return RunPlan("trace", Path(session_dir), cfg, ref, seed, info, explore=initial, trajectory=traj,
                    create=setup, any_backend=any_backend)
 
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "") -> RunPlan:
+                  any_backend: bool = False, condition: str = "", mode: str | None = None,
+                  scale: float = 1.0) -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
-    traj = load_trajectory(trajectory)
+    check_scale(scale)
     _check_seed(seed)
     source = Session.open(source_dir)
     cfg = resolve_config(config, variant, backend, source)
+    traj = _trajectory(trajectory, cfg, mode, scale)
     ref = _check_object(cfg, obj)
     source.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
                             any_backend)
@@ -163,7 +174,7 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
     info = _info("transfer", cfg, ref, seed, initial=0, trajectory=traj.name, trajectory_file=str(trajectory),
                  model_points=provenance["source_points"], transferred_from=provenance["transferred_from"],
                  source_object=provenance["source_object"], source_points=provenance["source_points"],
-                 source_model_sha256=sha, condition=condition)
+                 source_model_sha256=sha, condition=condition, mode=traj.mode, scale=scale)
     return RunPlan("transfer", Path(session_dir), cfg, ref, seed, info, trajectory=traj, create=_setup(cfg, ref, seed),
                    provenance=provenance, start_from=(dataset, model))
 
@@ -177,16 +188,17 @@ def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg =
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
           progress: Progress = no_progress, create: bool = False, condition: str = "",
-          live: Mirror | None = None) -> Outcome:
+          live: Mirror | None = None, mode: str | None = None, scale: float = 1.0) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition), progress, live)
+                              create, condition, mode, scale), progress, live)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "", live: Mirror | None = None) -> Outcome:
+             progress: Progress = no_progress, condition: str = "", live: Mirror | None = None,
+             mode: str | None = None, scale: float = 1.0) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition), progress, live)
+                                 any_backend, condition, mode, scale), progress, live)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

@@ -101,6 +101,12 @@ def _run(quiet: bool, port: int | None, fn):
         return _with_progress(quiet, lambda p: fn(lambda rec: announce(p, rec), live))
 
 
+ModeOpt = typer.Option(None, "--mode", help="path: trace the keypoints as a path (Alg. 1); waypoints: stop on each "
+                                            "one until the error stays under algorithm.waypoints.tolerance_mm (default: "
+                                            "the file's mode; task files: waypoints).")
+ScaleOpt = typer.Option(1.0, "--scale", help="Multiply the trajectory's keypoints by this (recorded in the log).")
+
+
 @app.command()
 def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
@@ -126,15 +132,17 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          quiet: bool = QuietOpt, live: int | None = LiveOpt) -> None:
+          quiet: bool = QuietOpt, live: int | None = LiveOpt, mode: str | None = ModeOpt,
+          scale: float = ScaleOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
-    Uses the session's model; a session without one explores first (--initial actions).
+    Uses the session's model; a session without one explores first (--initial actions). With
+    --mode waypoints (or a waypoints file) it stops on each keypoint and records its final error.
     """
     from selfid_cli import app as core_app
     outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
                                                                _backend(backend), seed, any_backend, progress=p,
-                                                               create=create, live=lv))
+                                                               create=create, live=lv, mode=mode, scale=scale))
     _finish(outcome)
 
 
@@ -146,21 +154,24 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             quiet: bool = QuietOpt, live: int | None = LiveOpt) -> None:
+             quiet: bool = QuietOpt, live: int | None = LiveOpt, mode: str | None = ModeOpt,
+             scale: float = ScaleOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
     outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
                                                                   _backend(backend), seed, any_backend, progress=p,
-                                                                  live=lv))
+                                                                  live=lv, mode=mode, scale=scale))
     _finish(outcome)
 
 
 @app.command()
 def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
-           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown).")) -> None:
+           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown)."),
+           success_mm: list[float] = typer.Option([], "--success-mm", help="Waypoints: a final error under this (mm) "
+                                                  "is a success; repeat for several (default 0.5 and 1).")) -> None:
     """Regenerate the paper's figures and a summary table from MCAP logs alone."""
     from selfid_cli import report as report_mod
-    written = report_mod.report(runs, out_dir)
+    written = report_mod.report(runs, out_dir, success_mm)
     for path in written:
         out.print(str(path))
 

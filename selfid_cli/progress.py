@@ -62,7 +62,15 @@ def summary_lines(outcome) -> list[str]:
     status = m.get("status")
     reason = f" ({m['reason']})" if m.get("reason") else ""
     lines.append(f"status    {status}{reason}")
-    if m.get("keypoints_total"):
+    if m.get("waypoints"):
+        scale = f"   scale {info.get('scale'):g}" if info.get("scale", 1.0) != 1.0 else ""
+        lines.append(f"waypoints {m.get('waypoints_settled')}/{m.get('keypoints_total')} settled"
+                     f"   trajectory {info.get('trajectory')}{scale}   {m['waypoint_steps_mean']:.1f} MPC steps per waypoint")
+        lines.append(f"final     mean {_mm(m.get('waypoint_error_mean_mm'))}  max {_mm(m.get('waypoint_error_max_mm'))}"
+                     "  (measured POM to the waypoint when recorded)")
+        if m.get("waypoint_error_true_mean_mm") is not None:
+            lines.append(f"          mean {_mm(m.get('waypoint_error_true_mean_mm'))}  (true POM)")
+    elif m.get("keypoints_total"):
         lines.append(f"keypoints {m.get('keypoints_reached')}/{m.get('keypoints_total')} reached"
                      f"   trajectory {info.get('trajectory')}")
         lines.append(f"error     mean {_mm(m.get('error_mean_mm'))}  max {_mm(m.get('error_max_mm'))}  (measured POM, Eq. 7)")

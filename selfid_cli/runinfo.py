@@ -19,6 +19,8 @@ class RunInfo:
     sigma: the MPC optimization scale the run used, action units.
     condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions).
     model_points: points in the dataset behind the model the trace started with (0: none yet).
+    mode: how the trajectory was traced, 'path' (Alg. 1) or 'waypoints' (stop on each point);
+        scale: the factor its keypoints were multiplied by (--scale).
     For a transfer: the source session, its object, its dataset size and its model's sha256.
     """
 
@@ -36,6 +38,8 @@ class RunInfo:
     sigma: float | None = None
     trajectory: str | None = None
     trajectory_file: str | None = None
+    mode: str = "path"
+    scale: float = 1.0
     model_from: str | None = None
     model_points: int = 0
     condition: str = ""

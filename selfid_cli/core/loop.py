@@ -33,6 +33,7 @@ from selfid_cli.core.records import (
     null_sink,
 )
 from selfid_cli.core.trajectory import Trajectory, manipulation_error, segment_waypoints
+from selfid_cli.core.waypoints import WaypointParams, WaypointResult, trace_waypoints, waypoint_summary
 
 
 @params
@@ -74,6 +75,7 @@ class AlgorithmParams:
     loop: LoopParams = param(default_factory=LoopParams, help="control loop (Alg. 1)")
     controller: ControllerParams = param(default_factory=ControllerParams, help="what chooses the controls (mpc: Alg. 3)")
     learning: LearningParams = param(default_factory=LearningParams, help="learning from executed steps (off: the paper)")
+    waypoints: WaypointParams = param(default_factory=WaypointParams, help="the waypoints mode of a trace (stop on a point)")
 
 
 def split_initial(n: int, fraction: float) -> tuple[int, int]:
@@ -114,6 +116,8 @@ class RunState:
     online_points: int = 0
     forgotten: int = 0
     reoptimized: int = 0
+    mode: str = "path"
+    waypoints: list[WaypointResult] = dataclasses.field(default_factory=list)
 
     def summary(self) -> dict:
         def stats(v):
@@ -129,6 +133,7 @@ class RunState:
             "mpc_steps": self.mpc_steps, "updates": self.updates, "fits": self.fits, "actions": self.t,
             "time_mpc_s": self.time_mpc, "time_fit_s": self.time_fit, "time_plant_s": self.time_plant,
             "online_points": self.online_points, "forgotten": self.forgotten, "reoptimized": self.reoptimized,
+            "mode": self.mode, **waypoint_summary(self.waypoints),
         }
 
 
@@ -259,14 +264,14 @@ class Runner:
 
         The reference starts at z_0, the run's first observation (before any exploration in the
         same run). Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault';
-        plant faults end the trace, they are not raised.
+        plant faults end the trace, they are not raised. A trajectory in mode 'waypoints' stops
+        on each keypoint instead (core/waypoints.py): it finishes once every one is recorded.
         """
         if self.model is None:
             raise ValueError("trace needs a fitted model: explore first or pass one in")
         if self.state.z is None:
             self.start()
         assert self.state.z is not None  # start() observed it
-        lp = self.params.loop
         dims = self.model.dims
         # Alg. 1 lines 1-2: z_0 is observed before the self-identification and x_0 = z_0; the
         # keypoints of a relative trajectory are offsets from it
@@ -275,23 +280,14 @@ class Runner:
         if dims == 3:  # the reference lies in the plane of the start POM (constant height)
             X = np.hstack([X, np.full((len(X), 1), z0[2])])
         self.state.keypoints_total = len(X)
+        self.state.mode = trajectory.mode
         self.event(EventKind.TRACE_STARTED, f"{trajectory.name}: {len(X)} keypoints", trajectory=trajectory.name,
-                   keypoints=X.tolist(), start=z0.tolist())
-        x_prev = z0[:dims]  # x_0 = z_0 (Alg. 1 line 2)
+                   keypoints=X.tolist(), start=z0.tolist(), mode=trajectory.mode)
         try:
-            for i, x_i in enumerate(X, start=1):
-                W = segment_waypoints(x_prev, x_i, lp.waypoint_spacing)
-                steps = 0
-                while np.linalg.norm(x_i[:2] - self.state.z[:2]) > lp.alpha:  # Alg. 1 line 5
-                    if steps >= lp.max_steps_per_keypoint:
-                        self._fail(RunStatus.STEP_BUDGET, f"keypoint {i} not reached in {steps} MPC steps")
-                        return self.state
-                    self._mpc_step(i, x_i, W)
-                    steps += 1
-                self.state.keypoints_reached = i
-                self.event(EventKind.KEYPOINT_REACHED, f"keypoint {i}/{len(X)} reached", index=i,
-                           keypoint=x_i.tolist(), z=self.state.z.tolist())
-                x_prev = x_i
+            if trajectory.mode == "waypoints":
+                trace_waypoints(self, X, z0)
+            elif not self._trace_path(X, z0[:dims]):
+                return self.state
         except GraspLost as exc:
             self._fail(RunStatus.GRASP_LOST, str(exc))
             return self.state
@@ -300,9 +296,31 @@ class Runner:
             return self.state
         self.state.status = RunStatus.FINISHED
         s = self.state.summary()
-        self.event(EventKind.TRACE_FINISHED, f"all {len(X)} keypoints reached", **{k: s[k] for k in (
+        done = f"all {len(X)} keypoints reached" if trajectory.mode == "path" else \
+            f"{len(X)} waypoints recorded, {s['waypoints_settled']} settled"
+        self.event(EventKind.TRACE_FINISHED, done, **{k: s[k] for k in (
             "error_mean_mm", "error_max_mm", "error_true_mean_mm", "adapt_actions", "mpc_steps")})
         return self.state
+
+    def _trace_path(self, X: np.ndarray, x_prev: np.ndarray) -> bool:
+        """Alg. 1 lines 4-12 over the keypoints X from x_0 = z_0 (``x_prev``); False when a
+        keypoint's step budget ran out (the trace has failed)."""
+        lp = self.params.loop
+        assert self.state.z is not None  # trace() started
+        for i, x_i in enumerate(X, start=1):
+            W = segment_waypoints(x_prev, x_i, lp.waypoint_spacing)
+            steps = 0
+            while np.linalg.norm(x_i[:2] - self.state.z[:2]) > lp.alpha:  # Alg. 1 line 5
+                if steps >= lp.max_steps_per_keypoint:
+                    self._fail(RunStatus.STEP_BUDGET, f"keypoint {i} not reached in {steps} MPC steps")
+                    return False
+                self._mpc_step(i, x_i, W)
+                steps += 1
+            self.state.keypoints_reached = i
+            self.event(EventKind.KEYPOINT_REACHED, f"keypoint {i}/{len(X)} reached", index=i,
+                       keypoint=x_i.tolist(), z=self.state.z.tolist())
+            x_prev = x_i
+        return True
 
     def _mpc_step(self, i: int, x_i: np.ndarray, W: np.ndarray) -> None:
         lp = self.params.loop

@@ -47,6 +47,7 @@ class EventKind(enum.StrEnum):
     EXPLORE_FINISHED = "explore_finished"
     TRACE_STARTED = "trace_started"
     KEYPOINT_REACHED = "keypoint_reached"
+    WAYPOINT_RECORDED = "waypoint_recorded"  # waypoints mode: a keypoint's final error, recorded
     UPDATE_TRIGGERED = "update_triggered"
     TRACE_FINISHED = "trace_finished"
     TRACE_FAILED = "trace_failed"

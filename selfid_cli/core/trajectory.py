@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Literal
 
 import numpy as np
 
@@ -24,6 +25,7 @@ class Trajectory:
     name: str
     keypoints: np.ndarray
     relative: bool = True
+    mode: Literal["path", "waypoints"] = "path"  # trace it as a path (Alg. 1) or stop on each point
 
     def __post_init__(self) -> None:
         kp = np.asarray(self.keypoints, dtype=float)
@@ -31,6 +33,24 @@ class Trajectory:
             raise ValueError(f"keypoints must be a (T, 2) array with T >= 1, got shape {kp.shape}")
         kp.setflags(write=False)
         object.__setattr__(self, "keypoints", kp)
+        if self.mode not in ("path", "waypoints"):
+            raise ValueError(f"mode must be 'path' or 'waypoints', got {self.mode!r}")
+
+    def scaled(self, factor: float) -> Trajectory:
+        """The same trajectory with its keypoints multiplied by ``factor`` (about the start when
+        relative, about the camera origin when absolute)."""
+        if not (math.isfinite(factor) and factor > 0):
+            raise ValueError(f"scale must be a finite number > 0, got {factor}")
+        return dataclasses.replace(self, keypoints=self.keypoints * factor)
+
+    def outside_box(self, box: tuple[float, float]) -> int | None:
+        """The 0-based index of the first keypoint outside the box (width, height) mm centred on
+        the start, or None; only relative keypoints can be checked (None when absolute)."""
+        if not self.relative:
+            return None
+        half = np.asarray(box, dtype=float) / 2
+        out = np.nonzero(np.any(np.abs(self.keypoints) > half + 1e-9, axis=1))[0]
+        return int(out[0]) if len(out) else None
 
     def absolute(self, z0: np.ndarray) -> np.ndarray:
         """Keypoints in the camera frame, (T, 2) mm, given the start POM z0 (>= 2 coordinates)."""
@@ -76,6 +96,11 @@ def nearest_waypoint(z: np.ndarray, waypoints: np.ndarray) -> int:
     d = waypoints.shape[1]
     dist = np.linalg.norm(waypoints - np.asarray(z, dtype=float)[:d], axis=1)
     return int(np.argmin(dist))
+
+
+def point_error(z: np.ndarray, x: np.ndarray) -> float:
+    """Distance in the plane from the POM z to the point x, mm (the waypoints mode's error)."""
+    return float(np.linalg.norm(np.asarray(z, dtype=float)[:2] - np.asarray(x, dtype=float)[:2]))
 
 
 def manipulation_error(z: np.ndarray, waypoints: np.ndarray) -> float:

@@ -12,7 +12,9 @@ Figures (PNG and PDF), in the style of the paper:
   initial_actions.png        manipulation error and adapting actions vs initial actions (Fig. 9)
   sigma.png                  adapting actions vs the MPC optimization scale (Fig. 10)
   transfer_<variant>.png     error and exploratory actions per target object beside the source (Fig. 11)
-Tables: runs.csv (one row per log), summary.csv and summary.md (grouped).
+Tables: runs.csv (one row per log), summary.csv and summary.md (grouped); with runs in waypoints
+mode, waypoints.csv (one row per waypoint) and waypoints.md (final errors, success rate at each
+tolerance of ``success_mm``, steps per waypoint; path-mode traces beside them).
 
 Modules: runs (logs -> Run), tables, style (the look shared by the figures) and figures (one
 module per figure, listed in figures.FIGURES).
@@ -26,18 +28,25 @@ from selfid_cli.errors import UserError
 from selfid_cli.report.figures import FIGURES
 from selfid_cli.report.runs import load_run, load_runs
 from selfid_cli.report.tables import summary_rows, write_tables
+from selfid_cli.report.waypoints import write_waypoint_tables
 
 __all__ = ["load_run", "load_runs", "report", "summary_rows"]
 
 
-def report(inputs: list[str], out_dir: str) -> list[Path]:
-    """Read every log in ``inputs``, write the tables and figures into ``out_dir``; the files written."""
+def report(inputs: list[str], out_dir: str, success_mm: list[float] | None = None) -> list[Path]:
+    """Read every log in ``inputs``, write the tables and figures into ``out_dir``; the files written.
+    ``success_mm``: the tolerances of the waypoint tables' success rates (default 0.5 and 1 mm)."""
+    success = [0.5, 1.0] if not success_mm else list(success_mm)
+    for tol in success:
+        if not tol > 0:
+            raise UserError(f"--success-mm must be > 0, got {tol}")
     runs = load_runs(inputs)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise UserError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     written = write_tables(runs, out)
+    written += write_waypoint_tables(runs, out, success)
     for figure in FIGURES:
         written += figure(runs, out).paths
     return written

@@ -46,6 +46,13 @@ class Run:
     errors_true: np.ndarray
     reached: int
     total: int
+    mode: str = "path"                # path (Alg. 1) or waypoints (stop on each point)
+    scale: float = 1.0
+    waypoints: list[dict] = dataclasses.field(default_factory=list)  # waypoints mode: one per waypoint
+    # path mode: per keypoint reached, its distance from the POM at that moment (mm) and the
+    # MPC steps spent on it
+    keypoint_errors: list[float] = dataclasses.field(default_factory=list)
+    keypoint_steps: list[int] = dataclasses.field(default_factory=list)
 
     @property
     def explore_actions(self) -> int:
@@ -131,7 +138,13 @@ def load_run(path: Path) -> Run | None:
     started = next((e for e in events if e["kind"] == EventKind.TRACE_STARTED), None)
     keypoints = np.array(started["data"]["keypoints"])[:, :2] if started else None
     start = np.array(started["data"]["start"][:2]) if started else (z[0] if len(z) else None)
-    reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
+    reach_events = [e for e in events if e["kind"] == EventKind.KEYPOINT_REACHED]
+    reached = len(reach_events)
+    waypoints = [e["data"] for e in events if e["kind"] == EventKind.WAYPOINT_RECORDED]
+    kp_errors = [float(np.linalg.norm(np.array(e["data"]["z"][:2]) - np.array(e["data"]["keypoint"][:2])))
+                 for e in reach_events]
+    ref_idx = [r["keypoint_index"] for r in refs]
+    kp_steps = [ref_idx.count(e["data"]["index"]) for e in reach_events]
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
     variant = f"{info.variant}@{info.condition}" if info.condition else info.variant
@@ -139,7 +152,8 @@ def load_run(path: Path) -> Run | None:
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
                keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,
-               reached=reached, total=0 if keypoints is None else len(keypoints))
+               reached=reached, total=0 if keypoints is None else len(keypoints), mode=info.mode, scale=info.scale,
+               waypoints=waypoints, keypoint_errors=kp_errors, keypoint_steps=kp_steps)
 
 
 def find_logs(inputs: list[str]) -> list[Path]:
