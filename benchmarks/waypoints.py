@@ -9,6 +9,7 @@ success rates under 0.5 and 1 mm, and MPC steps per point. The sessions stay in 
 `selfid report OUT --out OUT/report` gives the same table (waypoints.md) and more.
 
     .venv/bin/python benchmarks/waypoints.py [--profile ideal|hardware] [--objects a,b] [--seeds 0,1,2] [--jobs 2]
+                                             [--out runs/waypoints] [--resume]
 """
 
 from __future__ import annotations
@@ -25,12 +26,19 @@ PROFILES = {"ideal": None, "hardware": "configs/profiles/hardware.yaml"}
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def cell(out: str, profile: str, obj: str, seed: int, trajectory: str) -> tuple[str, str, float]:
-    """Waypoints mode on a new session, then path mode on the same one: (status, status, seconds)."""
+def cell(out: str, profile: str, obj: str, seed: int, trajectory: str, resume: bool) -> tuple[str, str, float]:
+    """Waypoints mode on a new session, then path mode on the same one: (status, status, seconds).
+    With ``resume`` a session whose two traces both ran to their end is kept as it is."""
     from threadpoolctl import threadpool_limits
 
     from selfid_cli import app
+    from selfid_cli.report.runs import load_run
     session = Path(out) / profile / f"{obj}-s{seed}"
+    logs = sorted((session / "runs").glob("*-trace.mcap")) if session.exists() else []
+    if resume and len(logs) == 2:
+        a, b = (load_run(p) for p in logs)
+        if a is not None and b is not None and a.complete and b.complete:
+            return a.status, b.status, 0.0
     if session.exists():
         shutil.rmtree(session)
     cfg = PROFILES[profile]
@@ -51,10 +59,11 @@ def main() -> None:
     ap.add_argument("--trajectory", default="points10")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="runs/waypoints")
+    ap.add_argument("--resume", action="store_true", help="keep the sessions in --out whose two traces ran to their end")
     args = ap.parse_args()
     cells = [(o, int(s)) for o in args.objects.split(",") for s in args.seeds.split(",")]
     t0 = time.perf_counter()
-    done = Parallel(n_jobs=args.jobs)(delayed(cell)(args.out, args.profile, o, s, args.trajectory) for o, s in cells)
+    done = Parallel(n_jobs=args.jobs)(delayed(cell)(args.out, args.profile, o, s, args.trajectory, args.resume) for o, s in cells)
     wall = time.perf_counter() - t0
     from selfid_cli.report.runs import load_runs
     from selfid_cli.report.waypoints import waypoint_rows

@@ -318,7 +318,8 @@ class Runner:
                 steps += 1
             self.state.keypoints_reached = i
             self.event(EventKind.KEYPOINT_REACHED, f"keypoint {i}/{len(X)} reached", index=i,
-                       keypoint=x_i.tolist(), z=self.state.z.tolist())
+                       keypoint=x_i.tolist(), z=self.state.z.tolist(),
+                       z_true=None if self.state.z_true is None else self.state.z_true.tolist())
             x_prev = x_i
         return True
 

@@ -52,6 +52,7 @@ class Run:
     # path mode: per keypoint reached, its distance from the POM at that moment (mm) and the
     # MPC steps spent on it
     keypoint_errors: list[float] = dataclasses.field(default_factory=list)
+    keypoint_errors_true: list[float | None] = dataclasses.field(default_factory=list)
     keypoint_steps: list[int] = dataclasses.field(default_factory=list)
 
     @property
@@ -116,6 +117,11 @@ def _status(summary: list, events: list) -> str:
     return failed["data"].get("status", RunStatus.FAILED) if failed else INCOMPLETE
 
 
+def _dist(z: list, x: list) -> float:
+    """Distance in the plane between two positions given as lists (mm)."""
+    return float(np.linalg.norm(np.array(z[:2]) - np.array(x[:2])))
+
+
 def load_run(path: Path) -> Run | None:
     """A Run from one log; None if the file holds no run at all."""
     try:
@@ -141,8 +147,9 @@ def load_run(path: Path) -> Run | None:
     reach_events = [e for e in events if e["kind"] == EventKind.KEYPOINT_REACHED]
     reached = len(reach_events)
     waypoints = [e["data"] for e in events if e["kind"] == EventKind.WAYPOINT_RECORDED]
-    kp_errors = [float(np.linalg.norm(np.array(e["data"]["z"][:2]) - np.array(e["data"]["keypoint"][:2])))
-                 for e in reach_events]
+    kp_errors = [_dist(e["data"]["z"], e["data"]["keypoint"]) for e in reach_events]
+    kp_errors_true = [_dist(e["data"]["z_true"], e["data"]["keypoint"]) if e["data"].get("z_true") else None
+                      for e in reach_events]
     ref_idx = [r["keypoint_index"] for r in refs]
     kp_steps = [ref_idx.count(e["data"]["index"]) for e in reach_events]
     summary = data.get("summary", [])
@@ -153,7 +160,8 @@ def load_run(path: Path) -> Run | None:
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
                keypoints=keypoints, start=start, z=z, phases=phases, U=U, errors=errors, errors_true=errors_true,
                reached=reached, total=0 if keypoints is None else len(keypoints), mode=info.mode, scale=info.scale,
-               waypoints=waypoints, keypoint_errors=kp_errors, keypoint_steps=kp_steps)
+               waypoints=waypoints, keypoint_errors=kp_errors, keypoint_errors_true=kp_errors_true,
+               keypoint_steps=kp_steps)
 
 
 def find_logs(inputs: list[str]) -> list[Path]:

@@ -28,14 +28,15 @@ def _points(r: Run) -> tuple[list[float], list[float | None], list[int], list[bo
         return ([w["error"] for w in r.waypoints], [w.get("error_true") for w in r.waypoints],
                 [w["steps"] for w in r.waypoints], [bool(w["settled"]) for w in r.waypoints])
     n = len(r.keypoint_errors)
-    return r.keypoint_errors, [None] * n, r.keypoint_steps, [True] * n
+    trues: list[float | None] = r.keypoint_errors_true if len(r.keypoint_errors_true) == n else [None] * n
+    return r.keypoint_errors, trues, r.keypoint_steps, [True] * n
 
 
 def waypoint_rows(runs: list[Run], success_mm: list[float]) -> list[dict]:
     """One row per (variant, mode, trajectory) over the runs that trace (explore runs left out)."""
     groups: dict[tuple, list[Run]] = defaultdict(list)
     for r in runs:
-        if r.command != "explore" and (r.waypoints or r.keypoint_errors):
+        if r.command != "explore" and r.total > 0:  # every trace that started, points reached or not
             groups[(r.variant, r.mode, r.trajectory or "")].append(r)
     rows = []
     for key in sorted(groups):
@@ -51,6 +52,8 @@ def waypoint_rows(runs: list[Run], success_mm: list[float]) -> list[dict]:
             steps += s
             settled += ok
         planned = sum(r.total for r in rs)
+        if not errs:
+            continue
         row = {"variant": key[0], "mode": key[1], "trajectory": key[2], "runs": len(rs),
                "finished": sum(r.finished for r in rs), "points": len(errs), "points_planned": planned,
                "settled": sum(settled), "error_mean_mm": float(np.mean(errs)), "error_max_mm": float(np.max(errs)),
