@@ -43,6 +43,9 @@ SeedOpt = typer.Option(0, "--seed", help="Seed of all randomness of the run (pla
 QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
 ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
                              "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
+LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
+                       help="Stream the run to Foxglove while it runs: a WebSocket server on 127.0.0.1:PORT "
+                            "(8765 if no port given; see docs/logs.md). Needs the extra 'live'.")
 
 
 def _version(value: bool) -> None:
@@ -81,18 +84,45 @@ def _with_progress(quiet: bool, fn):
         return fn(prog)
 
 
+def _run(quiet: bool, port: int | None, fn):
+    """fn(progress, live) under the progress bar. With --live the stream is started first (a port
+    in use stops here, before anything is written) and its address shown once the run starts
+    (so that a bad input is still one line)."""
+    if port is None:
+        return _with_progress(quiet, lambda p: fn(p, None))
+    from selfid_cli.livestream import LiveStream
+    with LiveStream(port) as live:
+        shown = False
+
+        def announce(progress, rec):
+            nonlocal shown
+            if not shown:
+                shown = True
+                err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
+                          "layout configs/foxglove/selfid-live.json)", markup=False)
+            progress(rec)
+        return _with_progress(quiet, lambda p: fn(lambda rec: announce(p, rec), live))
+
+
+ModeOpt = typer.Option(None, "--mode", help="path: trace the keypoints as a path (Alg. 1); waypoints: stop on each "
+                                            "one until the error stays under algorithm.waypoints.tolerance_mm (default: "
+                                            "the file's mode; task files: waypoints).")
+ScaleOpt = typer.Option(1.0, "--scale", help="Multiply the trajectory's keypoints by this (recorded in the log).")
+
+
 @app.command()
 def explore(session: str = SessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
-            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt,
+            live: int | None = LiveOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.explore(session, obj, initial, config, variant,
-                                                                _backend(backend), seed, progress=p))
+    outcome = _run(quiet, live, lambda p, lv: core_app.explore(session, obj, initial, config, variant,
+                                                                 _backend(backend), seed, progress=p, live=lv))
     _finish(outcome)
 
 
@@ -105,15 +135,18 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
+          controller: str | None = ControllerOpt, quiet: bool = QuietOpt, live: int | None = LiveOpt,
+          mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
-    Uses the session's model; a session without one explores first (--initial actions).
+    Uses the session's model; a session without one explores first (--initial actions). With
+    --mode waypoints (or a waypoints file) it stops on each keypoint and records its final error.
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
-                                                              _backend(backend), seed, any_backend, progress=p,
-                                                              create=create, controller=controller))
+    outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
+                                                               _backend(backend), seed, any_backend, progress=p,
+                                                               create=create, live=lv, mode=mode, scale=scale,
+                                                               controller=controller))
     _finish(outcome)
 
 
@@ -125,21 +158,25 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
+             controller: str | None = ControllerOpt, quiet: bool = QuietOpt, live: int | None = LiveOpt,
+             mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 _backend(backend), seed, any_backend, progress=p,
-                                                                 controller=controller))
+    outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
+                                                                  _backend(backend), seed, any_backend, progress=p,
+                                                                  live=lv, mode=mode, scale=scale,
+                                                                  controller=controller))
     _finish(outcome)
 
 
 @app.command()
 def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
-           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown).")) -> None:
+           out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown)."),
+           success_mm: list[float] = typer.Option([], "--success-mm", help="Waypoints: a final error under this (mm) "
+                                                  "is a success; repeat for several (default 0.5 and 1).")) -> None:
     """Regenerate the paper's figures and a summary table from MCAP logs alone."""
     from selfid_cli import report as report_mod
-    written = report_mod.report(runs, out_dir)
+    written = report_mod.report(runs, out_dir, success_mm)
     for path in written:
         out.print(str(path))
 
@@ -196,8 +233,23 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
     emulate.run(ids, baud, seconds, frames_dir, frame_count, out=out, err=err)
 
 
+def _live_port_optional(args: list[str]) -> list[str]:
+    """`--live` without a port number means the default port (typer has no optional option values)."""
+    if "--live" not in args:
+        return args
+    from selfid_cli.livestream import DEFAULT_PORT
+    out: list[str] = []
+    for i, a in enumerate(args):
+        out.append(a)
+        if a == "--":
+            return out + args[i + 1:]
+        if a == "--live" and (i + 1 == len(args) or not args[i + 1].isdigit()):
+            out.append(str(DEFAULT_PORT))
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
-    args = sys.argv[1:] if argv is None else argv
+    args = _live_port_optional(sys.argv[1:] if argv is None else list(argv))
     command = typer.main.get_command(app)
     try:
         # one BLAS thread, also for the libraries loaded later (selfid_cli/threads.py); sweep
