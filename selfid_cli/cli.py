@@ -50,6 +50,9 @@ ForceOpt = typer.Option(False, "--force", help="Trace a trajectory that leaves t
                         "anyway (the grasp-margin stop still applies).")
 ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
                              "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
+LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
+                       help="Stream the run to Foxglove while it runs: a WebSocket server on 127.0.0.1:PORT "
+                            "(8765 if no port given; see docs/logs.md). Needs the extra 'live'.")
 
 
 def _version(value: bool) -> None:
@@ -105,18 +108,45 @@ def _with_progress(quiet: bool, fn):
         return fn(prog)
 
 
+def _run(quiet: bool, port: int | None, fn):
+    """fn(progress, live) under the progress bar. With --live the stream is started first (a port
+    in use stops here, before anything is written) and its address shown once the run starts
+    (so that a bad input is still one line)."""
+    if port is None:
+        return _with_progress(quiet, lambda p: fn(p, None))
+    from selfid_cli.livestream import LiveStream
+    with LiveStream(port) as live:
+        shown = False
+
+        def announce(progress, rec):
+            nonlocal shown
+            if not shown:
+                shown = True
+                err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
+                          "layout configs/foxglove/selfid-live.json)", markup=False)
+            progress(rec)
+        return _with_progress(quiet, lambda p: fn(lambda rec: announce(p, rec), live))
+
+
+ModeOpt = typer.Option(None, "--mode", help="path: trace the keypoints as a path (Alg. 1); waypoints: stop on each "
+                                            "one until the error stays under algorithm.waypoints.tolerance_mm (default: "
+                                            "the file's mode; task files: waypoints).")
+ScaleOpt = typer.Option(1.0, "--scale", help="Multiply the trajectory's keypoints by this (recorded in the log).")
+
+
 @app.command()
 def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
-            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
+            variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt,
+            live: int | None = LiveOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.explore(session, obj, initial, config, variant,
-                                                                _backend(backend), seed, progress=p))
+    outcome = _run(quiet, live, lambda p, lv: core_app.explore(session, obj, initial, config, variant,
+                                                                 _backend(backend), seed, progress=p, live=lv))
     _finish(outcome)
 
 
@@ -129,15 +159,18 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
-          force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
+          force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
+          live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
-    Uses the session's model; a session without one explores first (--initial actions).
+    Uses the session's model; a session without one explores first (--initial actions). With
+    --mode waypoints (or a waypoints file) it stops on each keypoint and records its final error.
     """
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.trace(trajectory, session, obj, initial, config, variant,
-                                                              _backend(backend), seed, any_backend, progress=p,
-                                                              create=create, force=force, controller=controller))
+    outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
+                                                               _backend(backend), seed, any_backend, progress=p,
+                                                               create=create, force=force, live=lv, mode=mode,
+                                                               scale=scale, controller=controller))
     _finish(outcome)
 
 
@@ -149,12 +182,14 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              backend: str | None = BackendOpt,
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
-             force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt) -> None:
+             force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
+             live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli import app as core_app
-    outcome = _with_progress(quiet, lambda p: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                 _backend(backend), seed, any_backend, progress=p,
-                                                                 force=force, controller=controller))
+    outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
+                                                                  _backend(backend), seed, any_backend, progress=p,
+                                                                  force=force, live=lv, mode=mode, scale=scale,
+                                                                  controller=controller))
     _finish(outcome)
 
 
@@ -164,7 +199,9 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
            skip_bad: bool = typer.Option(False, "--skip-bad", help="Report without the logs that cannot be read "
                                          "(each is named) instead of refusing."),
            pool: bool = typer.Option(False, "--pool", help="Pool runs of different experiments (sweeps) in one "
-                                     "report.")) -> None:
+                                     "report."),
+           success_mm: list[float] = typer.Option([], "--success-mm", help="Waypoints: a final error under this (mm) "
+                                                  "is a success; repeat for several (default 0.5 and 1).")) -> None:
     """Regenerate the paper's figures and a summary table from MCAP logs alone.
 
     Every log is read whole: a file that is not a selfid log, or one corrupt before its end, is
@@ -172,7 +209,7 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
     marked incomplete. A run found twice (the same file through two paths, or a copy) counts once.
     """
     from selfid_cli import report as report_mod
-    result = report_mod.report(runs, out_dir, skip_bad=skip_bad, pool=pool)
+    result = report_mod.report(runs, out_dir, skip_bad=skip_bad, pool=pool, success_mm=success_mm)
     for note in result.notes:
         err.print(f"selfid: {note}", markup=False)
     for path in result.written:
@@ -247,8 +284,23 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
     emulate.run(ids, baud, seconds, frames_dir, frame_count, out=out, err=err)
 
 
+def _live_port_optional(args: list[str]) -> list[str]:
+    """`--live` without a port number means the default port (typer has no optional option values)."""
+    if "--live" not in args:
+        return args
+    from selfid_cli.livestream import DEFAULT_PORT
+    out: list[str] = []
+    for i, a in enumerate(args):
+        out.append(a)
+        if a == "--":
+            return out + args[i + 1:]
+        if a == "--live" and (i + 1 == len(args) or not args[i + 1].isdigit()):
+            out.append(str(DEFAULT_PORT))
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
-    args = sys.argv[1:] if argv is None else argv
+    args = _live_port_optional(sys.argv[1:] if argv is None else list(argv))
     command = typer.main.get_command(app)
     try:
         # one BLAS thread, also for the libraries loaded later (selfid_cli/threads.py); sweep

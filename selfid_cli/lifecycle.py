@@ -33,7 +33,7 @@ from selfid_cli.core.records import ControlRecord, EventKind, EventRecord, Obser
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import StorageError, UserError
 from selfid_cli.journal import JournalWriter, Point
-from selfid_cli.mcaplog import McapLog
+from selfid_cli.mcaplog import McapLog, Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
@@ -126,8 +126,9 @@ class CommandRun:
     """The run of one plan on an open, locked session (see the module docstring)."""
 
     def __init__(self, session: Session, plan: RunPlan, progress: Progress,
-                 dataset: Dataset | None, model: ManipulationModel | None, recovered: list[Point] | None = None):
-        self.session, self.plan, self.progress = session, plan, progress
+                 dataset: Dataset | None, model: ManipulationModel | None, recovered: list[Point] | None = None,
+                 live: Mirror | None = None):
+        self.session, self.plan, self.progress, self.live = session, plan, progress, live
         self.dataset, self.model = dataset, model
         self.recovered = recovered or []
         self.runner: Runner | None = None
@@ -148,7 +149,7 @@ class CommandRun:
         self.log_path = self.session.log_path(self.run)
         try:
             with writing(self.log_path, "cannot start the log"):
-                self.log = McapLog(self.log_path)
+                self.log = McapLog(self.log_path, mirror=self.live)
                 self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
                                   {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
             self.journal = self.session.journal(self.run)
@@ -328,13 +329,14 @@ def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: Manip
     return dataclasses.replace(info, model_points=points, model_initial=initial, model_sha256=sha, model=described)
 
 
-def execute(plan: RunPlan, progress: Progress = no_progress) -> Outcome:
-    """Run a plan: open or create its session, lock it, load, run, save (see CommandRun)."""
+def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None = None) -> Outcome:
+    """Run a plan: open or create its session, lock it, load, run, save (see CommandRun).
+    ``live``: a mirror of the run's log (a selfid_cli.livestream.LiveStream), or None."""
     session = _open_session(plan)
     with session.lock():
         dataset, model, recovered = _starting_point(session, plan)
         info = _info(session, plan, dataset, model)
-        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered)
+        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered, live)
         with run:
             run.body()
     assert run.outcome is not None

@@ -26,6 +26,8 @@ class RunInfo:
         the session's earlier runs when it traces with the session's model (Fig. 9's level).
     model_sha256, model: the hash of the model file the run starts with and its hyperparameters
         (ManipulationModel.describe); None when it starts without one.
+    mode: how the trajectory was traced, 'path' (Alg. 1) or 'waypoints' (stop on each point);
+        scale: the factor its keypoints were multiplied by (--scale).
     object_params: the object as the backend knows it (a simulated object's whole file), if any.
     versions: selfid's, Python's and each library's version.
     For a transfer: the source session, its object, its dataset size and its model's sha256.
@@ -47,6 +49,8 @@ class RunInfo:
     gamma: float | None = None
     trajectory: str | None = None
     trajectory_file: str | None = None
+    mode: str = "path"
+    scale: float = 1.0
     model_from: str | None = None
     model_points: int = 0
     condition: str = ""

@@ -43,7 +43,8 @@ def wheel(tmp_path_factory) -> Path:
 
 def test_the_wheel_holds_every_shipped_file(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    shipped = [p.relative_to(ROOT).as_posix() for top in ("configs", "trajectories") for p in (ROOT / top).rglob("*.yaml")]
+    shipped = [p.relative_to(ROOT).as_posix() for top in ("configs", "trajectories")
+               for ext in ("*.yaml", "*.json") for p in (ROOT / top).rglob(ext)]
     assert shipped and {f"selfid_cli/{name}" for name in shipped} <= names
     assert "selfid_cli/py.typed" in names
 

@@ -56,6 +56,14 @@ class Run:
     identity: tuple = ()              # what makes two files the same run
     gamma: float | None = None        # the update threshold, mm (None in older logs)
     disturbed_at: list[int] = dataclasses.field(default_factory=list)  # actions after which the plant reported an event
+    mode: str = "path"                # path (Alg. 1) or waypoints (stop on each point)
+    scale: float = 1.0
+    waypoints: list[dict] = dataclasses.field(default_factory=list)  # waypoints mode: one per waypoint
+    # path mode: per keypoint reached, its distance from the POM at that moment (mm) and the
+    # MPC steps spent on it
+    keypoint_errors: list[float] = dataclasses.field(default_factory=list)
+    keypoint_errors_true: list[float | None] = dataclasses.field(default_factory=list)
+    keypoint_steps: list[int] = dataclasses.field(default_factory=list)
 
     @property
     def explore_actions(self) -> int:
@@ -150,6 +158,11 @@ def _status(summary: list, events: list) -> str:
     return failed["data"].get("status", RunStatus.FAILED) if failed else INCOMPLETE
 
 
+def _dist(z: list, x: list) -> float:
+    """Distance in the plane between two positions given as lists (mm)."""
+    return float(np.linalg.norm(np.array(z[:2]) - np.array(x[:2])))
+
+
 def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     """A Run from one log; None if the file holds no run at all. A damaged file: LogError."""
     scan = scan if scan is not None else scan_log(path)
@@ -175,7 +188,14 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     started = next((e for e in events if e["kind"] == EventKind.TRACE_STARTED), None)
     keypoints = np.array(started["data"]["keypoints"])[:, :2] if started else None
     start = np.array(started["data"]["start"][:2]) if started else (z[0] if len(z) else None)
-    reached = sum(1 for e in events if e["kind"] == EventKind.KEYPOINT_REACHED)
+    reach_events = [e for e in events if e["kind"] == EventKind.KEYPOINT_REACHED]
+    reached = len(reach_events)
+    waypoints = [e["data"] for e in events if e["kind"] == EventKind.WAYPOINT_RECORDED]
+    kp_errors = [_dist(e["data"]["z"], e["data"]["keypoint"]) for e in reach_events]
+    kp_errors_true = [_dist(e["data"]["z_true"], e["data"]["keypoint"]) if e["data"].get("z_true") else None
+                      for e in reach_events]
+    ref_idx = [r["keypoint_index"] for r in refs]
+    kp_steps = [ref_idx.count(e["data"]["index"]) for e in reach_events]
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
     # and so does a baseline controller: default+broyden@hardware
@@ -189,7 +209,9 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
                errors_true=errors_true, reached=reached, total=0 if keypoints is None else len(keypoints),
                z_true=z_true, step_keypoint=step_keypoint, info=info, experiment=info.experiment,
                identity=(info.session, info.run, info.command, first_ns), gamma=info.gamma,
-               disturbed_at=[int(e["data"]["step"]) for e in events if e["kind"] == EventKind.PLANT_EVENT])
+               disturbed_at=[int(e["data"]["step"]) for e in events if e["kind"] == EventKind.PLANT_EVENT],
+               mode=info.mode, scale=info.scale, waypoints=waypoints, keypoint_errors=kp_errors,
+               keypoint_errors_true=kp_errors_true, keypoint_steps=kp_steps)
 
 
 def load_runs(inputs: list[str]) -> list[Run]:
