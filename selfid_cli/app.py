@@ -13,16 +13,19 @@ import typing
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from selfid_cli import config as configmod
 from selfid_cli.core.controllers import CONTROLLER_KINDS, ControllerKind
 from selfid_cli.core.loop import split_initial
-from selfid_cli.core.trajectory import Trajectory
+from selfid_cli.core.trajectory import Trajectory, first_outside
 from selfid_cli.errors import UserError
 from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
 from selfid_cli.mcaplog import Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
+from selfid_cli.storage import versions
 from selfid_cli.trajectory_file import check_scale, load_trajectory
 
 ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
@@ -58,6 +61,29 @@ def _session_object(session: Session, cfg: configmod.RunConfig, given: str | Non
     return ref
 
 
+MAX_WAYPOINTS = 100_000  # per segment: more is a mistake in waypoint_spacing, not a finer reference
+
+
+def check_trajectory(traj: Trajectory, cfg: configmod.RunConfig, ref: registry.ObjectRef, force: bool) -> None:
+    """Before anything moves: the waypoints fit in memory, and the path stays in the object's
+    known reachable region (unless ``force``: the grasp-margin stop is then what guards it)."""
+    spacing = cfg.algorithm.loop.waypoint_spacing
+    longest = traj.max_segment()
+    if longest / spacing > MAX_WAYPOINTS:
+        raise UserError(f"algorithm.loop.waypoint_spacing: {spacing:g} mm would cut the {longest:.1f} mm segment of "
+                        f"{traj.name!r} into {longest / spacing:.3g} waypoints (at most {MAX_WAYPOINTS}); choose a "
+                        f"spacing of at least {longest / MAX_WAYPOINTS:.2g} mm")
+    if ref.reach is None or force:
+        return
+    out = first_outside(traj, np.asarray(ref.reach))
+    if out is not None:
+        i, p = out
+        raise UserError(f"trajectory {traj.name!r} leaves the reachable region of {ref.name!r} on its way to keypoint "
+                        f"{i}, at [{p[0]:.1f}, {p[1]:.1f}] mm from the start ({ref.reach_source}); the grasp would "
+                        "likely be lost there. Pass --force to trace it anyway (the run then stops, holding the "
+                        "object, if the grasp weakens)")
+
+
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise UserError(f"--seed must be >= 0, got {seed}")
@@ -72,9 +98,11 @@ def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict
 
 
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
+    lp = cfg.algorithm.loop
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, controller=cfg.algorithm.controller.kind,
-                   gamma=cfg.algorithm.loop.gamma, **kw)
+                   alpha=lp.alpha, gamma=lp.gamma, waypoint_spacing=lp.waypoint_spacing, object_params=obj.params,
+                   versions=versions(), **kw)
 
 
 def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> configmod.RunConfig:
@@ -124,7 +152,8 @@ def plan_explore(session_dir: str, obj: str | None, initial: int, config: Config
 def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
                config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
                seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
-               controller: str | None = None, mode: str | None = None, scale: float = 1.0) -> RunPlan:
+               force: bool = False, controller: str | None = None, mode: str | None = None,
+               scale: float = 1.0) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
     A missing session is an error unless ``create``: then it is created and explored first,
@@ -155,6 +184,7 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
         setup = _setup(cfg, ref, seed)
         model_from = None
     traj = _trajectory(trajectory, cfg, mode, scale)
+    check_trajectory(traj, cfg, ref, force)
     info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
                  model_from=model_from, condition=condition, mode=traj.mode, scale=scale)
     return RunPlan("trace", Path(session_dir), cfg, ref, seed, info, explore=initial, trajectory=traj,
@@ -163,8 +193,8 @@ def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initia
 
 def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
                   variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "", controller: str | None = None,
-                  mode: str | None = None, scale: float = 1.0) -> RunPlan:
+                  any_backend: bool = False, condition: str = "", force: bool = False,
+                  controller: str | None = None, mode: str | None = None, scale: float = 1.0) -> RunPlan:
     """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
     with no initial exploratory actions, then a trace."""
     check_scale(scale)
@@ -180,6 +210,7 @@ def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, 
     if Session.exists(session_dir):
         raise UserError(f"{session_dir}: --session must be a new (or empty) folder for the new object")
     _new_folder(session_dir, "--session (the new object's)")
+    check_trajectory(traj, cfg, ref, force)
     dataset, model = source.load_dataset(), source.load_model()
     if model is None:
         raise UserError(f"{source_dir}: the source session has no model to transfer (explore there first)")
@@ -202,19 +233,20 @@ def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg =
 
 def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
           variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "",
+          progress: Progress = no_progress, create: bool = False, condition: str = "", force: bool = False,
           controller: str | None = None, live: Mirror | None = None, mode: str | None = None,
           scale: float = 1.0) -> Outcome:
     return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition, controller, mode, scale), progress, live)
+                              create, condition, force, controller, mode, scale), progress, live)
 
 
 def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
              variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "", controller: str | None = None,
-             live: Mirror | None = None, mode: str | None = None, scale: float = 1.0) -> Outcome:
+             progress: Progress = no_progress, condition: str = "", force: bool = False,
+             controller: str | None = None, live: Mirror | None = None, mode: str | None = None,
+             scale: float = 1.0) -> Outcome:
     return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition, controller, mode, scale), progress, live)
+                                 any_backend, condition, force, controller, mode, scale), progress, live)
 
 
 __all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]

@@ -1,12 +1,21 @@
-"""Stop signals (SIGINT, SIGTERM, SIGHUP) handled by one flag, so a burst of them cannot cut a
-cleanup short.
+"""Stop signals (SIGINT, SIGTERM, SIGHUP) handled by one flag, on every backend, so a burst of them
+cannot cut a cleanup short.
 
 While a ``guard()`` is active (the CLI holds one for the whole command, an open hardware plant
-another), the first stop signal raises where the main thread is -- ``KeyboardInterrupt`` for
-SIGINT, ``SystemExit(128 + signal)`` for SIGTERM and SIGHUP -- and every later one is counted and
-ignored: the cleanup it started (torque off, the run saved, the log finished) runs to its end.
-Inside a ``critical()`` section (the torque release, a log write) even the first signal only
-sets the flag; it is raised when the section ends, so the section is never left half done.
+another, a sweep worker one for its life: ``install``), the first stop signal raises where the
+main thread is -- ``KeyboardInterrupt`` for SIGINT, ``Terminated`` (a ``SystemExit(128 + signal)``)
+for SIGTERM and SIGHUP -- and every later one is counted and ignored: the cleanup it started
+(torque off, the run saved, the log finished) runs to its end. A run stopped so is recorded
+``interrupted`` and the command exits 130, 143 or 129.
+
+Inside a ``critical()`` section (the torque release, a log write) even the first signal only sets
+the flag; it is raised when the section ends, so the section is never left half done. Inside
+``deferred()`` (a run being saved, its summary printed) it is held and not raised at all:
+``take()`` returns it afterwards and the caller reports it (the run was saved first).
+
+A process that should only *hear* of a signal -- a sweep's main process, which stops its cells
+through their workers, or a worker between cells -- changes the ``mode``: signals reach the
+listeners of ``listen`` only (a sweep's main: the second one raises, a hard stop).
 
 Python runs signal handlers in the main thread whichever thread the kernel delivered the signal
 to, so this holds however many threads the process has (BLAS, OpenCV, ...). When the command
@@ -18,12 +27,21 @@ from __future__ import annotations
 import os
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
 STOP_SIGNALS: tuple[int, ...] = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None),
                                                   getattr(signal, "SIGHUP", None)) if s is not None)
+MODES = ("raise", "note", "note, then raise")
+
+
+class Terminated(SystemExit):
+    """SIGTERM or SIGHUP: the process was asked to stop; exits 128 + the signal's number."""
+
+    def __init__(self, signum: int):
+        super().__init__(128 + int(signum))
+        self.signum = int(signum)
 
 
 class _State:
@@ -32,29 +50,60 @@ class _State:
         self.previous: dict[int, Any] = {}
         self.first: int | None = None   # the signal that stops the command
         self.count = 0                  # stop signals received, the first included
-        self.raised = False             # the first has been raised
-        self.critical = 0               # nested critical sections
+        self.raised = False             # the first has been raised (or taken)
+        self.critical = 0               # nested critical sections (raise at their end)
+        self.held = 0                   # nested deferred sections (never raise: ``take``)
         self.exiting = False            # the outermost guard is the CLI's: the process ends after it
+        self.mode = "raise"
+        self.heard: int | None = None   # the first signal under the current mode, noted or not
+        self.hard = False               # 'note, then raise': the second signal came (a hard stop)
+        self.listeners: list[Callable[[int], None]] = []
 
 
 _S = _State()
+
+
+def name(signum: int) -> str:
+    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+
+
+def exit_code(signum: int) -> int:
+    return 128 + int(signum)
 
 
 def stop_exception(signum: int) -> BaseException:
     """What a stop signal raises: Ctrl-C as KeyboardInterrupt, the others as exit 128 + signal."""
     if signum == signal.SIGINT:
         return KeyboardInterrupt()
-    return SystemExit(128 + signum)
+    return Terminated(signum)
+
+
+def signum_of(exc: BaseException) -> int | None:
+    """The signal behind an exception that ended a run (None: not a signal)."""
+    if isinstance(exc, KeyboardInterrupt):
+        return int(signal.SIGINT)
+    if isinstance(exc, Terminated):
+        return exc.signum
+    return None
 
 
 def _handler(signum: int, frame: Any) -> None:
     _S.count += 1
-    if _S.first is not None:
+    if _S.heard is None:
+        _S.heard = signum
+    for listener in list(_S.listeners):
+        listener(signum)
+    if _S.mode == "note" or (_S.mode == "note, then raise" and (_S.count == 1 or _S.hard)):
+        return  # heard by the listeners only (or a hard stop is on its way already)
+    if _S.mode == "note, then raise":  # the second: a hard stop
+        _S.hard, _S.first, _S.raised = True, signum, False
+    elif _S.first is not None:
         if _S.count == 2:  # once: why nothing happens (os.write: safe wherever the main thread was)
             os.write(2, b"selfid: stopping (releasing the servos, saving the run); further signals are ignored\n")
         return
-    _S.first = signum
-    if _S.critical == 0:
+    else:
+        _S.first = signum
+    if _S.critical == 0 and _S.held == 0:
         _S.raised = True
         raise stop_exception(signum)
 
@@ -69,18 +118,25 @@ def received() -> int:
     return _S.count
 
 
+def _enter(exiting: bool) -> bool:
+    if threading.current_thread() is not threading.main_thread():
+        return False  # signal handlers can only be set in the main thread
+    if _S.depth == 0:
+        set_mode("raise")  # a fresh start: no signal yet
+        _S.exiting = exiting
+        _S.previous = {sig: signal.signal(sig, _handler) for sig in STOP_SIGNALS}
+    _S.depth += 1
+    return True
+
+
 @contextmanager
 def guard(exiting: bool = False) -> Iterator[None]:
     """Handle the stop signals by the flag while inside (nested guards share it). A no-op outside
-    the main thread (signal handlers can only be set there). ``exiting``: the process ends after
-    this guard (the CLI's), so after a stop signal the signals stay ignored rather than restored."""
-    if threading.current_thread() is not threading.main_thread():
+    the main thread. ``exiting``: the process ends after this guard (the CLI's), so after a stop
+    signal the signals stay ignored rather than restored."""
+    if not _enter(exiting):
         yield
         return
-    if _S.depth == 0:
-        _S.first, _S.count, _S.raised, _S.exiting = None, 0, False, exiting
-        _S.previous = {sig: signal.signal(sig, _handler) for sig in STOP_SIGNALS}
-    _S.depth += 1
     try:
         yield
     finally:
@@ -94,15 +150,84 @@ def guard(exiting: bool = False) -> Iterator[None]:
             _S.previous = {}
 
 
+def install() -> None:
+    """A guard for the rest of the process (a sweep's worker, which runs cell after cell)."""
+    _enter(exiting=True)
+
+
+def _raise_pending() -> None:
+    if (_S.critical == 0 and _S.held == 0 and _S.first is not None and not _S.raised
+            and _S.depth > 0):
+        _S.raised = True
+        raise stop_exception(_S.first)
+
+
 @contextmanager
 def critical() -> Iterator[None]:
     """A section no stop signal interrupts: a signal that arrives meanwhile is raised at its end
-    (unless one was raised already). Safe without a guard: then it only counts the depth."""
+    (unless one was raised already, or a ``deferred`` holds it). Safe without a guard: then it
+    only counts the depth."""
     _S.critical += 1
     try:
         yield
     finally:
         _S.critical -= 1
-        if _S.critical == 0 and _S.first is not None and not _S.raised and _S.depth > 0:
-            _S.raised = True
-            raise stop_exception(_S.first)
+        _raise_pending()
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """Hold the stop signals for the duration, without raising them at its end (see ``take``)."""
+    _S.held += 1
+    try:
+        yield
+    finally:
+        _S.held -= 1
+
+
+def take() -> int | None:
+    """The stop signal held (by ``deferred``/``critical``) and not raised yet, if any; taken, it is
+    not raised any more (the caller reports it), and later ones are ignored like after a raise."""
+    if _S.first is None or _S.raised:
+        return None
+    _S.raised = True
+    return _S.first
+
+
+@contextmanager
+def mode(value: str) -> Iterator[None]:
+    """Within, what a signal (outside ``deferred``/``critical``) does, starting afresh: 'raise' --
+    the first one raises, later ones are ignored (the run is stopping already); 'note' -- signals
+    only reach the listeners; 'note, then raise' -- the first only reaches them, the second raises
+    (a hard stop). The state before is restored after, except that a signal heard within stops
+    the outer mode too, as if raised there (later ones are ignored, the exit is not cut)."""
+    before = _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard
+    set_mode(value)
+    try:
+        yield
+    finally:
+        heard = _S.heard
+        _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard = before
+        if heard is not None and _S.first is None:
+            _S.first, _S.raised, _S.heard = heard, True, _S.heard or heard
+
+
+def set_mode(value: str) -> None:
+    if value not in MODES:
+        raise ValueError(value)
+    _S.mode, _S.first, _S.count, _S.raised, _S.heard, _S.hard = value, None, 0, False, None, False
+
+
+@contextmanager
+def listen(listener: Callable[[int], None]) -> Iterator[None]:
+    """Call ``listener(signum)`` on every signal, for the duration (before it raises)."""
+    add_listener(listener)
+    try:
+        yield
+    finally:
+        _S.listeners.remove(listener)
+
+
+def add_listener(listener: Callable[[int], None]) -> None:
+    """Call ``listener(signum)`` on every signal from now on."""
+    _S.listeners.append(listener)

@@ -6,8 +6,8 @@ This project's format::
     units: mm               # only mm
     frame: relative         # relative (to the start POM, the default) or absolute (camera frame)
     mode: path              # path (Alg. 1, the default) or waypoints (stop on each point)
-    keypoints:              # at least one [x, y] pair, in mm
-      - [0.0, -3.0]
+    keypoints:              # at least one [x, y] pair, in mm (|x|, |y| <= 1000), each differing
+      - [0.0, -3.0]         # from the one before it (the first, in a relative file, from the start)
       - [3.0, -3.0]
 
 The competition's task files (the in-hand manipulation track of the Robotic Grasping and
@@ -37,6 +37,7 @@ from selfid_cli.typedyaml import YamlDoc, load_yaml
 _KEYS = ("name", "units", "frame", "mode", "keypoints", "description")
 _TASK_KEYS = ("name", "description", "waypoints")
 MODES = ("path", "waypoints")
+MAX_MM = 1000.0  # keypoints are offsets of an object in a hand: a metre is already absurd
 
 
 def _number(v) -> bool:
@@ -70,14 +71,24 @@ def _parse_keypoints(doc: YamlDoc, data: dict, default_name: str) -> tuple[Traje
     if not isinstance(kps, list) or not kps:
         raise doc.error(("keypoints",), "expected a non-empty list of [x, y] pairs in mm")
     rows = []
+    relative = frame == "relative"
+    prev = [0.0, 0.0] if relative else None
     for i, kp in enumerate(kps):
         path = ("keypoints", i)
         if not isinstance(kp, list) or len(kp) != 2:
             raise doc.error(path, f"expected a pair [x, y] in mm, got {kp!r}")
         if not all(_number(v) for v in kp):
             raise doc.error(path, f"expected finite numbers, got {kp!r}")
-        rows.append([float(kp[0]), float(kp[1])])
-    return Trajectory(name=name, keypoints=np.array(rows), relative=(frame == "relative"), mode=mode), "keypoints"
+        for v in kp:
+            if abs(v) > MAX_MM:
+                raise doc.error(path, f"{v:g} mm is beyond any in-hand motion (at most {MAX_MM:g} mm)")
+        row = [float(kp[0]), float(kp[1])]
+        if row == prev:
+            what = "the start (a relative trajectory begins there)" if i == 0 else f"keypoints[{i - 1}]"
+            raise doc.error(path, f"{kp!r} repeats {what}: a keypoint must differ from the one before it")
+        rows.append(row)
+        prev = row
+    return Trajectory(name=name, keypoints=np.array(rows), relative=relative, mode=mode), "keypoints"
 
 
 def _parse_task(doc: YamlDoc, data: dict, default_name: str) -> tuple[Trajectory, str]:

@@ -1,7 +1,10 @@
 import os
+import signal
 
 import numpy as np
 import pytest
+
+from selfid_cli.signals import STOP_SIGNALS
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -26,8 +29,13 @@ def cli(capsys):
     from selfid_cli.cli import main
 
     def run(*args):
-        with pytest.raises(SystemExit) as exc:
-            main([str(a) for a in args])
+        handlers = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}
+        try:
+            with pytest.raises(SystemExit) as exc:
+                main([str(a) for a in args])
+        finally:  # a command stopped by a signal leaves them ignored (the process would be exiting)
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
         out, err = capsys.readouterr()
         return exc.value.code, out, err
     return run

@@ -14,7 +14,7 @@ import pytest
 from hwfakes import SyntheticCamera, hw_yaml
 from hwfakes import released as _released
 
-from selfid_cli.core.plant import PlantFault
+from selfid_cli.core.plant import GraspWeak, PlantFault
 from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware import tagrender
 from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
@@ -193,6 +193,21 @@ def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
     assert _released(emu)
 
 
+def test_a_weakening_grasp_stops_the_hand_before_it_is_lost(tmp_path, emu):
+    f = tmp_path / "hw.yaml"
+    text = hw_yaml(emu.port).replace("start_units: [40.0, 40.0]", "start_units: [85.0, 85.0]")  # in contact
+    f.write_text(text.replace("  max_step_units: 6.0\n", "  max_step_units: 6.0\n  grasp_floor: 0.05\n"))
+    cfg = load_hardware_config(str(f))
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        assert plant.status().grasp_margin > 0.05  # the start grasp squeezes the object
+        with pytest.raises(GraspWeak, match="servos.grasp_floor") as exc:
+            for _ in range(40):  # open the fingers, step by step
+                plant.execute(np.array([-6.0, 0.0]))
+        margin = plant.status().grasp_margin
+        assert margin is not None and margin < 0.05 and exc.value.status == "grasp_weak"
+    assert _released(emu)
+
+
 def test_lost_tag_stops_and_releases(hwcfg, emu):
     cam = SyntheticCamera(emu)
     with pytest.raises(PlantFault, match="tag lost"):
@@ -332,6 +347,7 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     assert code == 0, out + err
     assert "id   3 thumb         XM430-W210" in out and "tag 0 (tag36h11) in 5 of 5 frames" in out
     assert "control 0 (fingers) +3: POM moved" in out and "torque released" in out
+    assert "servo loads holding the start grasp: fingers 0.000, thumb 0.000" in out  # 40 units: not touching yet
     assert _released(emu)
     hw.write_text(hw_yaml(emu.port, baud=1000000))
     code, out, _ = cli("hardware", "check", "--config", hw)
@@ -421,6 +437,7 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
 
     import cv2
 
+    from selfid_cli.logread import LogError
     from selfid_cli.mcaplog import read_log
     frames = tmp_path / "frames"
     frames.mkdir()
@@ -440,7 +457,13 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
                              "--initial", "150", "--config", str(run), "-q"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})
     log = tmp_path / "s" / "runs" / "001-explore.mcap"
-    emu.wait_until(lambda: proc.poll() is not None or (log.exists() and len(read_log(log).get("control", [])) >= 5),
+    def controls() -> int:  # in the log being written (just created, it may not be a log yet)
+        try:
+            return len(read_log(log).get("control", []))
+        except LogError:
+            return 0
+
+    emu.wait_until(lambda: proc.poll() is not None or (log.exists() and controls() >= 5),
                    timeout=60, what="5 controls in the run's log")
     assert proc.poll() is None, proc.communicate()
     assert any(emu.servos[i].torque for i in (1, 2, 3))

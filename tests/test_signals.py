@@ -46,3 +46,43 @@ def test_the_clis_guard_ignores_signals_after_a_stop():
     finally:
         for sig, handler in before.items():
             signal.signal(sig, handler)
+
+
+def test_a_signal_while_deferred_is_held_and_taken_not_raised():
+    with signals.guard():
+        with signals.deferred():  # the run being saved
+            with signals.critical():  # a log write inside the save: its end raises nothing either
+                signal.raise_signal(signal.SIGTERM)
+            signal.raise_signal(signal.SIGINT)
+        assert signals.take() == signal.SIGTERM  # the caller reports it, once
+        assert signals.take() is None
+        with signals.critical():  # taken: not raised later either
+            pass
+        assert signals.received() == 2
+
+
+def test_signals_raise_as_terminated_and_are_named():
+    with signals.guard():
+        with pytest.raises(signals.Terminated) as exc:
+            signal.raise_signal(signal.SIGHUP)
+    assert exc.value.code == 129 and signals.signum_of(exc.value) == signal.SIGHUP
+    assert signals.signum_of(KeyboardInterrupt()) == signal.SIGINT and signals.signum_of(SystemExit(143)) is None
+    assert [signals.name(s) for s in (signal.SIGINT, signal.SIGTERM)] == ["Ctrl-C", "SIGTERM"]
+
+
+def test_modes_let_a_sweep_hear_a_signal_and_stop_on_the_second():
+    heard = []
+    with signals.guard(), signals.listen(heard.append):
+        with signals.mode("note"):  # a worker between cells
+            signal.raise_signal(signal.SIGTERM)
+            with signals.mode("raise"):  # a cell: starts afresh, the first raises
+                with pytest.raises(KeyboardInterrupt):
+                    signal.raise_signal(signal.SIGINT)
+        with signals.mode("note, then raise"):  # a sweep's main process
+            signal.raise_signal(signal.SIGINT)
+            with pytest.raises(signals.Terminated):
+                signal.raise_signal(signal.SIGTERM)  # the second: a hard stop
+            signal.raise_signal(signal.SIGHUP)  # once: the hard stop is not cut short either
+        assert heard == [signal.SIGTERM, signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGHUP]
+        assert signals.stopping() == signal.SIGTERM  # heard there: the command is stopping
+        signal.raise_signal(signal.SIGINT)  # ... and what comes after is ignored

@@ -8,15 +8,11 @@ of rendered tag frames for ``camera.source`` (still frames: they do not follow t
 
 from __future__ import annotations
 
-import signal
-import threading
 import time
-from contextlib import contextmanager
 
+from selfid_cli import signals
 from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware.config import BAUD_RATES
-
-_SIGNALS = tuple(s for s in (getattr(signal, "SIGTERM", None), getattr(signal, "SIGHUP", None)) if s is not None)
 
 
 def parse_ids(text: str) -> list[int]:
@@ -28,24 +24,6 @@ def parse_ids(text: str) -> list[int]:
     if any(not 0 <= i <= 252 for i in ids) or len(set(ids)) != len(ids):
         raise UserError(f"--ids must be distinct servo ids in 0..252, got {text!r}")
     return ids
-
-
-@contextmanager
-def _signals_end_the_run():
-    """SIGTERM and SIGHUP end the command as Ctrl-C does, through the emulator's cleanup
-    (their default action would kill this process and leave the emulator process running)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise SystemExit(128 + signum)
-    previous = {sig: signal.signal(sig, handler) for sig in _SIGNALS}
-    try:
-        yield
-    finally:
-        for sig, prev in previous.items():
-            signal.signal(sig, prev)
 
 
 def run(ids: str, baud: int, seconds: float | None, frames_dir: str | None, frame_count: int, out, err) -> None:
@@ -70,7 +48,9 @@ def run(ids: str, baud: int, seconds: float | None, frames_dir: str | None, fram
     servos = [EmulatedServo(i, position=float(900 + 300 * k), contact_at=float(1700 + 300 * k))
               for k, i in enumerate(servo_ids)]
     try:
-        with _signals_end_the_run(), Protocol2Emulator(servos, baud=baud) as emu:
+        # SIGTERM and SIGHUP end it as Ctrl-C does, through the emulator's cleanup (their default
+        # action would kill this process and leave the emulator process running)
+        with signals.guard(), Protocol2Emulator(servos, baud=baud) as emu:
             out.print(emu.port, markup=False)
             err.print(f"emulated XM430 servos {', '.join(map(str, servo_ids))} at {baud} baud on {emu.port}: set "
                       f"servos.port: {emu.port} in the hardware config; "
