@@ -68,10 +68,10 @@ def disturbance_rows(runs: list[Run]) -> list[dict]:
     rows = []
     for v in sorted(groups):
         rs = groups[v]
-        steps = [x.steps for x in rs if x.steps is not None]
+        passed = [x for x in rs if x.updates_triggered]
+        steps = [x.steps for x in passed if x.steps is not None]
         rows.append({"variant": v, "traces": len(rs), "finished": sum(x.finished for x in rs),
-                     "passed_gamma": sum(x.updates_triggered for x in rs),
-                     "recovered": len(steps),
+                     "passed_gamma": len(passed), "recovered": len(steps),
                      "error_before_mm": float(np.mean([x.before_mm for x in rs])),
                      "peak_after_mm": float(np.mean([x.peak_mm for x in rs])),
                      "steps_to_recover_median": float(np.median(steps)) if steps else None,
@@ -80,9 +80,9 @@ def disturbance_rows(runs: list[Run]) -> list[dict]:
 
 
 COLUMNS = [("variant", "variant"), ("traces", "traces"), ("finished", "finished"),
-           ("passed_gamma", "error passed gamma"), ("recovered", "back under gamma"),
+           ("passed_gamma", "error passed gamma"), ("recovered", "of these, back under gamma"),
            ("error_before_mm", "mean error before mm"), ("peak_after_mm", "mean peak after mm"),
-           ("steps_to_recover_median", "MPC steps to recover (median)"),
+           ("steps_to_recover_median", "their MPC steps to recover (median)"),
            ("adapt_recovering_mean", "adapting actions recovering (mean)")]
 
 
@@ -142,6 +142,9 @@ def fig_disturbance(runs: list[Run], out: Path) -> DisturbanceFigure:
     for g in sorted(x for x in gammas if x is not None):
         ax.axhline(g, color="black", ls=":", lw=0.8, label=f"γ = {g:g} mm")
     ax.axvline(-0.5, color="gray", lw=0.8)
+    known = [g for g in gammas if g is not None]
+    if known:  # a trace that ran away would squash the others: the view stops at 4 gamma
+        ax.set_ylim(0, 4 * max(known))
     ax.set_xlabel("MPC steps from the disturbance")
     ax.set_ylabel("manipulation error (mm), median and 25-75 %")
     ax.set_title("Recovery from a disturbance")
