@@ -195,11 +195,13 @@ def test_a_late_client_and_a_leaving_client_change_nothing(toy, traj, tmp_path, 
     controls = [i for i, (t, _, data) in enumerate(msgs) if t == "/control" and json.loads(data)["phase"] == "mpc"]
     # the early client got everything up to its leaving, and nothing after
     assert early.messages == msgs[:controls[0] + 1]
-    # the late one: the run and the reference path first (written before it came), then
-    # everything from the record after the one it joined at, to the end
+    # the late one: the run and the reference path (written before it came, sent again to it),
+    # and everything from the record after the one it joined at, to the end, in order. Where the
+    # two resent messages fall among the others is the SDK's to decide (on a loaded machine one
+    # observation has been seen to arrive first), so they are checked apart.
     first = {t: (ns, data) for t, ns, data in msgs if t in ("/run", "/trajectory")}
-    assert sorted(late.messages[:2]) == sorted((t, *v) for t, v in first.items())
-    assert late.messages[2:] == msgs[controls[2] + 1:]
+    assert sorted(m for m in late.messages if m[0] in first) == sorted((t, *v) for t, v in first.items())
+    assert [m for m in late.messages if m[0] not in first] == msgs[controls[2] + 1:]
 
 
 def test_live_on_a_port_in_use_is_one_line_and_nothing_is_written(toy, traj, tmp_path, cli):
