@@ -100,17 +100,29 @@ def test_broadcast_writes_reach_every_servo_and_duplicate_ids_garble(emu):
 
 
 # -- signal storms (issue 12, item 1) -------------------------------------------------------------
-def _explore_process(tmp_path, emu):
-    frames = hwfakes.tag_frames(tmp_path / "frames")
+def _run_config(tmp_path, emu, **frames):
+    """A run configuration on the emulated servos, the camera a folder of tag frames."""
+    source = hwfakes.tag_frames(tmp_path / "frames", **frames)
     hw = tmp_path / "hw.yaml"
-    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
+    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {source}"))
     run = tmp_path / "run.yaml"
     run.write_text(f"backend: hardware\nhardware: {hw}\n")
-    proc = hwfakes.selfid_process("explore", "--session", tmp_path / "s", "--initial", "150", "--config", run, "-q")
-    log = tmp_path / "s" / "runs" / "001-explore.mcap"
-    emu.wait_until(lambda: proc.poll() is not None or hwfakes.controls_logged(log) >= 3, timeout=90,
-                   what="3 controls in the run's log")
+    return run
+
+
+def _start_explore(tmp_path, emu, run, session, initial, controls):
+    """`selfid explore` as a process, returned once its log holds ``controls`` controls."""
+    proc = hwfakes.selfid_process("explore", "--session", tmp_path / session, "--initial", str(initial),
+                                  "--config", run, "-q")
+    log = tmp_path / session / "runs" / "001-explore.mcap"
+    emu.wait_until(lambda: proc.poll() is not None or hwfakes.controls_logged(log) >= controls, timeout=90,
+                   what=f"{controls} controls in the run's log")
     assert proc.poll() is None, proc.communicate()
+    return proc, log
+
+
+def _explore_process(tmp_path, emu):
+    proc, log = _start_explore(tmp_path, emu, _run_config(tmp_path, emu), "s", 150, 3)
     assert any(v.torque for v in emu.servos.values())
     return proc, log
 
@@ -200,22 +212,14 @@ def test_a_silent_servo_is_named_once_and_the_budget_bounds_the_step(hwcfg, emu)
 # -- one owner per port (issue 12, item 3) --------------------------------------------------------
 def test_a_second_command_on_the_port_is_refused_naming_the_first(tmp_path, emu, cli):
     from selfid_cli.mcaplog import read_log
-    frames = hwfakes.tag_frames(tmp_path / "frames", count=100)
-    hw = tmp_path / "hw.yaml"
-    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {frames}"))
-    run = tmp_path / "run.yaml"
-    run.write_text(f"backend: hardware\nhardware: {hw}\n")
-    first = hwfakes.selfid_process("explore", "--session", tmp_path / "a", "--initial", "12", "--config", run, "-q")
-    log = tmp_path / "a" / "runs" / "001-explore.mcap"
-    emu.wait_until(lambda: first.poll() is not None or hwfakes.controls_logged(log) >= 2, timeout=90,
-                   what="the first command to be exploring")
-    assert first.poll() is None, first.communicate()
+    run = _run_config(tmp_path, emu, count=100)
+    first, log = _start_explore(tmp_path, emu, run, "a", 12, 2)
     code, out, err = cli("explore", "--session", tmp_path / "b", "--initial", "4", "--config", run, "-q")
     assert code == 2, out + err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and f"in use by pid {first.pid} (selfid explore" in lines[0], err
     assert any(v.torque for v in emu.servos.values())  # the first still holds the hand ...
-    code, out, _ = cli("hardware", "check", "--config", hw)
+    code, out, _ = cli("hardware", "check", "--config", tmp_path / "hw.yaml")
     assert code == 1 and f"in use by pid {first.pid}" in out
     out, err = first.communicate(timeout=120)
     assert first.returncode == 0, out + err  # ... and finishes untouched
