@@ -20,6 +20,7 @@ import numpy as np
 from selfid_cli.core.records import Phase
 from selfid_cli.report.runs import Run
 from selfid_cli.report.style import pyplot, save, variant_colors
+from selfid_cli.report.tables import _fmt
 
 WINDOW = (-10, 40)  # MPC steps before and after the event shown in the figure
 
@@ -84,10 +85,6 @@ COLUMNS = [("variant", "variant"), ("traces", "traces"), ("finished", "finished"
            ("error_before_mm", "mean error before mm"), ("peak_after_mm", "mean peak after mm"),
            ("steps_to_recover_median", "their MPC steps to recover (median)"),
            ("adapt_recovering_mean", "adapting actions recovering (mean)")]
-
-
-def _fmt(v) -> str:
-    return "-" if v is None else f"{v:.3f}" if isinstance(v, float) else str(v)
 
 
 @dataclasses.dataclass
