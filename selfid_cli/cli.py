@@ -308,8 +308,12 @@ def main(argv: list[str] | None = None) -> None:
         from selfid_cli.threads import one_thread
         # stop signals by a flag for the whole command: the first stops it, a burst cannot cut the
         # cleanup (torque off, the run saved) short
-        with signals.guard(exiting=True), one_thread():
-            code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+        try:
+            with signals.guard(exiting=True), one_thread():
+                code = command.main(args=args, prog_name="selfid", standalone_mode=False)
+        finally:
+            if argv is None:  # the process's own command (not a caller's): it ends after this
+                signals.exit_on_late_signal()
     except SystemExit as exc:
         stop = signals.stopping()
         if stop is not None and exc.code == signals.exit_code(stop):

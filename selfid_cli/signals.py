@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -148,6 +149,27 @@ def guard(exiting: bool = False) -> Iterator[None]:
                 # interrupt the exit (a traceback from the interpreter's shutdown)
                 signal.signal(sig, signal.SIG_IGN if stopped else prev)
             _S.previous = {}
+
+
+def _late(signum: int, frame: Any) -> None:
+    # the command has ended (its run saved, its summary printed) and the interpreter is shutting
+    # down: a stop signal now ends the process at once with the code it would have had earlier,
+    # and says so, rather than letting the default action kill it without a word (exit -15)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:  # noqa: BLE001 -- interrupted mid-write: what is buffered is lost, not the data
+            pass
+    os.write(2, f"selfid: {name(signum)} while exiting; the command had finished (exit {exit_code(signum)})\n".encode())
+    os._exit(exit_code(signum))
+
+
+def exit_on_late_signal() -> None:
+    """For the rest of the process (the CLI's entry point, after its guard): a stop signal ends it
+    with 128 + the signal and one line. Signals ignored after a stop stay ignored."""
+    for sig in STOP_SIGNALS:
+        if signal.getsignal(sig) != signal.SIG_IGN:
+            signal.signal(sig, _late)
 
 
 def install() -> None:

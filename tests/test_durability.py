@@ -197,3 +197,33 @@ def test_a_model_from_another_setup_is_refused_even_with_its_hash(toy, tmp_path,
     lines = [x for x in err.splitlines() if x.strip()]
     assert code == 2 and len(lines) == 1 and "3-D POM motions, but the session is 2 controls and 2-D" in lines[0], err
     assert len(Session.open(two).manifest["runs"]) == 1
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_a_signal_while_the_process_exits_after_a_finished_run_exits_like_a_stop(toy, tmp_path, sig, code):
+    """The window after the command ended (run saved, summary printed) while the interpreter shuts
+    down: an atexit hook announces it on stdout and waits on stdin, the test signals it there."""
+    import subprocess
+    import sys
+    cfg, _ = blocking.toy_config(tmp_path, name="plain.yaml")
+    s = tmp_path / "s"
+    hook = ("import atexit, sys, toybackend\n"
+            "def wait():\n"
+            "    print('EXITING', flush=True); sys.stdin.readline()\n"
+            "atexit.register(wait)\n"
+            "from selfid_cli.cli import main; main()\n")
+    proc = subprocess.Popen([sys.executable, "-c", hook, "explore", "--session", str(s), "--config", str(cfg),
+                             "--initial", "6", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=blocking.env(), text=True)
+    lines = []
+    for line in proc.stdout:  # the summary, then the hook's line: the process is exiting
+        lines.append(line)
+        if line.strip() == "EXITING":
+            break
+    assert lines and lines[-1].strip() == "EXITING", "".join(lines) + proc.stderr.read()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, "".join(lines) + out + err
+    assert f"{signal.Signals(sig).name} while exiting" in err and "Traceback" not in err
+    assert Session.open(s).manifest["runs"][-1]["status"] == "finished"
+    assert len(Session.open(s).load_dataset()) == 6
