@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from selfid_cli.report.runs import run_info
+from selfid_cli.report.runs import longest_repeat, run_info
 from selfid_cli.runinfo import RunInfo
 
 CONFIG = {"algorithm": {"mpc": {"sigma": 0.3}}}
@@ -60,3 +60,12 @@ def test_recovery_from_a_disturbance_counts_steps_and_adapting_actions(tmp_path)
     k = list(drawn.steps).index(0)  # step 0: the first MPC step after the event (its error 0.2)
     assert drawn.median["default"][k] == 0.2 and drawn.median["default"][k - 1] == 0.1
     assert (tmp_path / "disturbance.png").exists() and "| default | 1 | 1 | 1 | 1 |" in (tmp_path / "disturbance.md").read_text()
+
+
+def test_longest_repeat_counts_equal_consecutive_controls_only():
+    u, v = [1.0, -0.5], [0.2, 0.3]
+    assert longest_repeat(np.zeros((0, 2))) == 0
+    assert longest_repeat(np.array([u])) == 1
+    assert longest_repeat(np.array([u, v, u, v])) == 1  # alternating: no repeat
+    assert longest_repeat(np.array([u, u, v, v, v, u])) == 3
+    assert longest_repeat(np.array([u, [1.0 + 1e-6, -0.5]])) == 1  # a different control, however close

@@ -64,6 +64,7 @@ class Run:
     keypoint_errors: list[float] = dataclasses.field(default_factory=list)
     keypoint_errors_true: list[float | None] = dataclasses.field(default_factory=list)
     keypoint_steps: list[int] = dataclasses.field(default_factory=list)
+    metrics: dict = dataclasses.field(default_factory=dict)  # the log's last /summary (the run's own metrics)
 
     @property
     def explore_actions(self) -> int:
@@ -92,6 +93,13 @@ class Run:
         if not pairs:
             return None
         return float(np.mean([np.dot(self.U[a], self.U[b]) < 0 for a, b in pairs]))
+
+    @property
+    def adapt_repeat_max(self) -> int:
+        """The longest run of identical consecutive adapting controls (0: none adapted). Eq. 5
+        can return the same control update after update when the new points land far from the
+        sparsest region; a choice that repeats more than twice is a mechanism stuck, not data."""
+        return longest_repeat(self.U[[i for i, p in enumerate(self.phases) if p == Phase.ADAPT]])
 
     @property
     def finished(self) -> bool:
@@ -125,6 +133,15 @@ class Run:
         e = self.steps.errors_true if true else self.steps.errors
         e = e[np.isfinite(e)]
         return float(stat(e)) if len(e) else None
+
+
+def longest_repeat(U: np.ndarray, atol: float = 1e-9) -> int:
+    """The longest run of equal consecutive rows of U (0 for none)."""
+    best = run = 0
+    for i in range(len(U)):
+        run = run + 1 if i and np.allclose(U[i], U[i - 1], rtol=0.0, atol=atol) else 1
+        best = max(best, run)
+    return best
 
 
 def run_info(run_msg: dict) -> RunInfo:
@@ -211,7 +228,8 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
                identity=(info.session, info.run, info.command, first_ns), gamma=info.gamma,
                disturbed_at=[int(e["data"]["step"]) for e in events if e["kind"] == EventKind.PLANT_EVENT],
                mode=info.mode, scale=info.scale, waypoints=waypoints, keypoint_errors=kp_errors,
-               keypoint_errors_true=kp_errors_true, keypoint_steps=kp_steps)
+               keypoint_errors_true=kp_errors_true, keypoint_steps=kp_steps,
+               metrics=dict(summary[-1]) if summary else {})
 
 
 def load_runs(inputs: list[str]) -> list[Run]:

@@ -22,7 +22,7 @@ RUN_FIELDS = ["log", "experiment", "command", "variant", "object", "trajectory",
               "seed", "transfer_from_object", "status", "complete", "keypoints_reached", "keypoints_total",
               "keypoints_reached_true", "error_mean_mm", "error_max_mm", "error_true_mean_mm", "error_true_max_mm",
               "error_all_steps_mean_mm", "error_all_steps_max_mm", "error_all_steps_true_mean_mm", "explore_actions",
-              "adapt_actions", "mpc_steps", "reversal_rate"]
+              "adapt_actions", "adapt_repeat_max", "mpc_steps", "reversal_rate", "dataset_points", "fit_seconds"]
 
 # summary.md: (summary row key, column heading)
 SUMMARY_COLUMNS = [("variant", "variant"), ("kind", "kind"), ("initial", "initial actions"), ("sigma", "sigma"),
@@ -48,7 +48,9 @@ def run_row(r: Run) -> dict:
             "error_max_mm": r.error_max(), "error_true_mean_mm": r.error_mean(True), "error_true_max_mm": r.error_max(True),
             "error_all_steps_mean_mm": r.error_all(), "error_all_steps_max_mm": r.error_all(stat=np.max),
             "error_all_steps_true_mean_mm": r.error_all(True), "explore_actions": r.explore_actions,
-            "adapt_actions": r.adapt_actions, "mpc_steps": r.mpc_steps, "reversal_rate": r.reversal_rate}
+            "adapt_actions": r.adapt_actions, "adapt_repeat_max": r.adapt_repeat_max, "mpc_steps": r.mpc_steps,
+            "reversal_rate": r.reversal_rate, "dataset_points": r.metrics.get("dataset_points"),
+            "fit_seconds": r.metrics.get("time_fit_s")}
 
 
 def level(r: Run) -> int:
