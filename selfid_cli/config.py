@@ -22,6 +22,7 @@ from typing import Any, Literal, cast
 from selfid_cli.core.loop import AlgorithmParams, ExplorationParams, LoopParams
 from selfid_cli.core.model import ModelParams
 from selfid_cli.core.mpc import MPCParams
+from selfid_cli.core.online import LearningParams
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import UserError
 from selfid_cli.plants import registry
@@ -38,6 +39,7 @@ VARIANTS: dict[str, AlgorithmParams] = {
         model=ModelParams(mean="constant", pom_dims=3),
         mpc=MPCParams(noise="variance", aim_offset=0, clip_to_bounds=False),
         loop=LoopParams(),
+        learning=LearningParams(online=False),
     ),
 }
 

@@ -18,12 +18,17 @@ from selfid_cli.mcaplog import read_log
 from selfid_cli.session import Session
 
 
-def _explore_actions_in_log(path) -> int:
-    """Exploratory actions a log shows made: a control with the observation after it."""
+def _actions_in_log(path, phases=("explore", "adapt")) -> int:
+    """Actions of these phases a log shows made: a control with the observation after it."""
     data = read_log(path)
-    controls = [c for c in data.get("control", []) if c["phase"] in ("explore", "adapt")]
+    controls = [c for c in data.get("control", []) if c["phase"] in phases]
     observed = {o["t"] for o in data.get("observation", [])}
     return sum(1 for c in controls if c["t"] + 1 in observed)
+
+
+def _explore_actions_in_log(path) -> int:
+    """Exploratory (and adapting) actions a log shows made."""
+    return _actions_in_log(path)
 
 
 def test_a_killed_explore_keeps_every_action_it_made(toy, tmp_path, cli):
@@ -96,7 +101,9 @@ def test_sigterm_and_sighup_stop_like_ctrl_c(toy, tmp_path, cli, sig, code, comm
         assert make_reader(f).get_summary() is not None
     assert read_log(log)["summary"][0]["status"] == "interrupted"
     before = 6 if command == "trace" else 0
-    assert len(sess.load_dataset()) == before + (4 if command == "explore" else 0)
+    # explore: its 4 actions before the signal; trace: its MPC steps (they join the data online)
+    made = 4 if command == "explore" else _actions_in_log(log, ("mpc",))
+    assert made > 0 and len(sess.load_dataset()) == before + made
     assert not sess.unsaved_points()  # saved in dataset.joblib, not only in the journal
 
 

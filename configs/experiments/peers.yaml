@@ -9,18 +9,20 @@ name: peers
 description: controllers and the default's learning switches, ideal and hardware profiles
 out: runs/peers
 n_jobs: 2
+# Online learning is the default's since these were measured; `hw` and `ideal` below are the
+# default as it is now (online), `hw-offline` the default before it (docs/controllers.md).
 conditions:
   ideal: {}
+  hw-offline: {sim: {profile: hardware}, algorithm: {learning: {online: false}}}
   ideal-broyden: {algorithm: {controller: {kind: broyden}}}
   ideal-jacobian: {algorithm: {controller: {kind: jacobian}}}
   hw: {sim: {profile: hardware}}
   hw-broyden: {sim: {profile: hardware}, algorithm: {controller: {kind: broyden}}}
   hw-jacobian: {sim: {profile: hardware}, algorithm: {controller: {kind: jacobian}}}
-  hw-online: {sim: {profile: hardware}, algorithm: {learning: {online: true}}}
   hw-online-forget: {sim: {profile: hardware}, algorithm: {learning: {online: true, forget: true}}}
-  hw-uncertainty: {sim: {profile: hardware}, algorithm: {mpc: {uncertainty_weight: 1.0}}}
+  hw-uncertainty: {sim: {profile: hardware}, algorithm: {mpc: {uncertainty_weight: 1.0}, learning: {online: false}}}
 grid:
-  condition: [hw, hw-broyden, hw-jacobian, ideal, ideal-broyden, ideal-jacobian, hw-online, hw-online-forget, hw-uncertainty]
+  condition: [hw, hw-offline, hw-broyden, hw-jacobian, ideal, ideal-broyden, ideal-jacobian, hw-online-forget, hw-uncertainty]
   variant: [default, paper]
   object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
   trajectory: [square, spiral]

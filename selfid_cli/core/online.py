@@ -23,9 +23,10 @@ from selfid_cli.core.records import Phase
 
 @params
 class LearningParams:
-    """Online learning of the GP models from executed steps (off: the paper)."""
+    """Online learning of the GP models from executed steps (on in the default variant; off: the
+    paper, whose models change only at an update)."""
 
-    online: bool = param(default=False, help="executed MPC steps join the data the models are conditioned on")
+    online: bool = param(default=True, help="executed MPC steps join the data the models are conditioned on (paper: false)")
     window: int = param(default=30, help="the models see at most this many of the latest MPC steps", ge=1)
     reoptimize_every: int = param(
         default=0, help="re-optimise the hyperparameters (warm-started) every this many online points; 0: never", ge=0)
