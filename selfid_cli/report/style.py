@@ -51,13 +51,14 @@ def variant_colors(variants: list[str]) -> dict[str, tuple]:
     return {v: VARIANT_PALETTE[i % len(VARIANT_PALETTE)] for i, v in enumerate(variants)}
 
 
-def count_labels(ax, positions, counts, color="0.3", prefix="n=") -> None:
-    """'n=k' above each position, at the top of the axes (how many traces a box or bar holds)."""
+def count_labels(ax, positions, counts, color="0.3", prefix="n=", row: int = 0) -> None:
+    """'n=k' above each position, at the top of the axes (how many traces a box or bar holds);
+    ``row`` stacks a second variant's labels above the first's where they would overlap."""
     import matplotlib.transforms as mtransforms
     trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
     for x, n in zip(positions, counts):
-        ax.text(x, 1.0, f"{prefix}{n}", transform=trans, ha="center", va="bottom", fontsize=5.5, color=color,
-                clip_on=False)
+        ax.text(x, 1.0 + 0.045 * row, f"{prefix}{n}", transform=trans, ha="center", va="bottom", fontsize=5.5,
+                color=color, clip_on=False)
 
 
 def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None, counts: bool = True) -> None:

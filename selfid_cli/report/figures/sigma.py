@@ -73,11 +73,10 @@ def fig_sigma(runs: list[Run], out: Path) -> SigmaFigure:
         a1.errorbar(pos, s.adapt_mean, yerr=s.adapt_sem, fmt="none", ecolor="black", capsize=2, lw=0.8)
         if not np.all(np.isnan(s.adapt_mean_unfinished)):
             a1.plot(pos, s.adapt_mean_unfinished, "x", color=colors[v], ms=4, label=f"{v}: not finished (mean)")
-        count_labels(a1, pos, s.finished, color=colors[v])
+        count_labels(a1, pos, s.finished, color=colors[v], row=i)
         a2.plot(x, s.error_mean, "o-", color=colors[v], ms=3, label=v)
         a3.plot(x, 100 * np.asarray(s.share_finished), "^:", color=colors[v], ms=3, label=v)
-        count_labels(a3, x + 0.12 * (i - (len(variants) - 1) / 2), [f"{f}/{n}" for f, n in zip(s.finished, s.runs)],
-                     color=colors[v], prefix="")
+        count_labels(a3, x, [f"{f}/{n}" for f, n in zip(s.finished, s.runs)], color=colors[v], prefix="", row=i)
     a1.plot(x, [PAPER_ADAPT.get(s, np.nan) for s in levels], "s:", color="black", ms=3, label="paper (hardware)")
     for ax in (a1, a2, a3):
         ax.set_xticks(x, [f"{s:g}" for s in levels])
@@ -87,7 +86,7 @@ def fig_sigma(runs: list[Run], out: Path) -> SigmaFigure:
     a2.set_ylabel("mean error, Eq. 7 (mm)")
     a3.set_ylabel("traces finished (%)")
     a3.set_ylim(0, 105)
-    a1.set_title("Adapting actions (finished traces)", pad=10)
+    a1.set_title("Adapting actions (finished traces)", pad=10 + 8 * (len(variants) - 1))
     a2.set_title("Error (finished traces)", pad=10)
-    a3.set_title("Completion (finished / all)", pad=10)
+    a3.set_title("Completion (finished / all)", pad=10 + 8 * (len(variants) - 1))
     return SigmaFigure(save(panels.fig, out, "sigma"), levels, series)
