@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from selfid_cli.core.plant import GraspLost, GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.plants.sim import grasp
 from selfid_cli.plants.sim.camera import Rig, SimCamera
 from selfid_cli.plants.sim.config import SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
@@ -86,7 +87,9 @@ class SimPlant(PlantBase):
             self._events.setdefault(ev.at_step, []).append(ev)
         self._play = (ServoPlay(cfg.effects.servo.backlash_units, cfg.effects.servo.deadband_units)
                       if cfg.on("servo") else None)
-        self._grasp(preload)
+        self.grasp_reused = False  # was the start grasp copied from this process's memo (grasp.py)?
+        self._start_grasp(preload, grasp.grasp_key(self.xml, cfg, obj, placement, preload,
+                                                   grasp_ss if cfg.on("regrasp") else None))
         self._rig: Rig | None = None
         self._camera: SimCamera | None = None
         if cfg.on("camera") or cfg.on("calibration"):
@@ -143,6 +146,26 @@ class SimPlant(PlantBase):
                     if self._force6[0] > thr:
                         found[k] = True
         return found[0], found[1]
+
+    def _start_grasp(self, preload_units: float, key: str) -> None:
+        """The start grasp: settled here, or copied from this process's memo of grasps settled
+        with the same key (grasp.py; bit-identical)."""
+        memo = grasp.MEMO if grasp.enabled() else None
+        kept = memo.get(key) if memo is not None else None
+        if kept is None:
+            self._grasp(preload_units)
+            if memo is not None:
+                data = mujoco.MjData(self.model)
+                mujoco.mj_copyData(data, self.model, self.data)
+                spools = None if self._play is None or self._play.y is None else self._play.y.copy()
+                memo.put(key, grasp.Settled(data, self._targets.copy(), spools, self.last_settle_steps))
+            return
+        mujoco.mj_copyData(self.data, self.model, kept.data)
+        self._targets = kept.targets.copy()
+        if self._play is not None:
+            self._play.y = None if kept.spools is None else kept.spools.copy()
+        self.last_settle_steps = kept.settle_steps
+        self.grasp_reused = True
 
     def _grasp(self, preload_units: float) -> None:
         """Close each finger until it touches the held object, squeeze by ``preload_units``, let
