@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -203,6 +204,44 @@ def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
                         f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
                 out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
     return sources, out
+
+
+# How long a cell takes, estimated so that a sweep starts its longest cells first (its last cells
+# are then short ones, and no worker idles at the end while another finishes a long one). A
+# least-squares fit to the seconds of exp1's 500 default-variant cells on this 2-core machine
+# (sweep.json): 0.06 s a cell, 2.5 ms an initial exploratory action, 25 ms a mm of trajectory
+# (the MPC steps); a cell of the paper variant, or of a named variant based on it, took about 10
+# times as long on average (exp1: 8.0 s against 0.73 s; the variants sweep: 7.5 s against
+# 0.66 s), most of it adapting actions and their refits. Only the order depends on these.
+CELL_S, ACTION_S, MM_S = 0.06, 0.0025, 0.025
+PAPER_FACTOR = 10.0
+
+
+def estimated_seconds(cell: Cell, path_mm: float, paper: bool) -> float:
+    """A cell's estimated duration, s: ``path_mm`` the length of its trajectory (0: none),
+    ``paper`` whether its variant is the paper's."""
+    return (CELL_S + ACTION_S * cell.initial + MM_S * path_mm) * (PAPER_FACTOR if paper else 1.0)
+
+
+def longest_first(todo: Sequence[Cell], seconds: Callable[[Cell], float]) -> list[Cell]:
+    """The cells, the longest by ``seconds`` first; cells estimated alike keep their order."""
+    return sorted(todo, key=seconds, reverse=True)  # sorted is stable, also in reverse
+
+
+def cell_estimates(exp: Experiment) -> Callable[[Cell], float]:
+    """``estimated_seconds`` of this experiment's cells (each trajectory read once)."""
+    from selfid_cli.trajectory_file import load_trajectory
+    lengths: dict[str, float] = {}
+
+    def seconds(cell: Cell) -> float:
+        mm = 0.0
+        if cell.trajectory is not None:
+            if cell.trajectory not in lengths:
+                lengths[cell.trajectory] = load_trajectory(cell.trajectory).length()
+            mm = lengths[cell.trajectory]
+        spec = exp.variants.get(cell.variant)
+        return estimated_seconds(cell, mm, (spec.base if spec is not None else cell.variant) == "paper")
+    return seconds
 
 
 def cell_folder(out: str | Path, cell: Cell) -> Path:

@@ -21,9 +21,9 @@ An experiment file (see configs/experiments/ and docs/experiments.md)::
       repeats: 4
 
 Cells run in parallel through joblib, so a Dask or Ray cluster runs a large grid with no new
-code (docs/experiments.md). The sweep is resumable: a cell whose session already holds a
-completed run is skipped; a cell that failed (lost grasp, step budget) is recorded with its
-reason and the sweep goes on. Each cell writes its own MCAP log; ``selfid report OUT`` rebuilds
+code (docs/experiments.md); the longest cells (``experiment.estimated_seconds``) start first. The
+sweep is resumable: a cell whose session already holds a completed run is skipped; a cell that
+failed (lost grasp, step budget) is recorded with its reason and the sweep goes on. Each cell writes its own MCAP log; ``selfid report OUT`` rebuilds
 every figure from those logs alone.
 """
 
@@ -44,7 +44,16 @@ from joblib import Parallel, delayed, parallel_config
 from selfid_cli import signals
 from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import UserError
-from selfid_cli.experiment import Cell, Experiment, cell_folder, cells, load_experiment, variant_config
+from selfid_cli.experiment import (
+    Cell,
+    Experiment,
+    cell_estimates,
+    cell_folder,
+    cells,
+    load_experiment,
+    longest_first,
+    variant_config,
+)
 from selfid_cli.lifecycle import execute
 from selfid_cli.session import Session
 from selfid_cli.storage import atomic_write_json, writing
@@ -271,10 +280,11 @@ def run_sweep(experiment: str, jobs: int | None = None, console=None, progress: 
         bar = ctx.__enter__()
         task = bar.add_task(exp.name, total=len(sources) + len(todo))
     stop = _Stop()
+    estimate = cell_estimates(exp)
     try:
-        with signals.mode("note, then raise"), signals.listen(stop):
-            results = _run_all(sources, exp, n_jobs, bar, task, stop)
-            results += _run_all(todo, exp, n_jobs, bar, task, stop)
+        with signals.mode("note, then raise"), signals.listen(stop):  # the longest cells first
+            results = _run_all(longest_first(sources, estimate), exp, n_jobs, bar, task, stop)
+            results += _run_all(longest_first(todo, estimate), exp, n_jobs, bar, task, stop)
     finally:
         if ctx is not None:
             ctx.__exit__(None, None, None)

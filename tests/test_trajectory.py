@@ -30,6 +30,13 @@ def test_shipped_trajectories_are_centred_sized_and_finely_spaced(name):
     assert traj.max_segment() <= 3.0 + 1e-9
 
 
+def test_the_length_of_a_path_counts_from_the_start_when_relative():
+    assert load_trajectory("square").length() == pytest.approx(3.0 + 4 * 6.0)
+    kp = np.array([[3.0, 4.0], [3.0, 0.0]])
+    assert Trajectory("r", kp).length() == pytest.approx(5.0 + 4.0)
+    assert Trajectory("a", kp, relative=False).length() == pytest.approx(4.0)
+
+
 def test_waypoints_interpolate_the_segment():
     W = segment_waypoints(np.array([0.0, 0.0]), np.array([3.0, 4.0]), 0.5)
     assert len(W) == 11

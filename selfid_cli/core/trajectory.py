@@ -71,6 +71,11 @@ class Trajectory:
             return 0.0
         return float(np.max(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
 
+    def length(self) -> float:
+        """Length of the path through the keypoints (from the start when relative), mm."""
+        pts = np.vstack([np.zeros((1, 2)), self.keypoints]) if self.relative else self.keypoints
+        return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+
 
 def segment_waypoints(x_prev: np.ndarray, x_next: np.ndarray, spacing: float) -> np.ndarray:
     """W_i: M waypoints linearly interpolated from x_{i-1} to x_i (Sec. IV-B), (M, D) in mm.
