@@ -37,7 +37,7 @@ from selfid_cli.mcaplog import McapLog, Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runinfo import RunInfo
 from selfid_cli.session import Session
-from selfid_cli.storage import writing
+from selfid_cli.storage import folder_syncs_deferred, writing
 
 Progress = Callable[[Record], None]
 
@@ -332,12 +332,13 @@ def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: Manip
 def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None = None) -> Outcome:
     """Run a plan: open or create its session, lock it, load, run, save (see CommandRun).
     ``live``: a mirror of the run's log (a selfid_cli.livestream.LiveStream), or None."""
-    session = _open_session(plan)
-    with session.lock():
-        dataset, model, recovered = _starting_point(session, plan)
-        info = _info(session, plan, dataset, model)
-        run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered, live)
-        with run:
-            run.body()
+    with folder_syncs_deferred():  # the session's renames durable at the end, once (and at its ordering points)
+        session = _open_session(plan)
+        with session.lock():
+            dataset, model, recovered = _starting_point(session, plan)
+            info = _info(session, plan, dataset, model)
+            run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered, live)
+            with run:
+                run.body()
     assert run.outcome is not None
     return run.outcome

@@ -41,6 +41,7 @@ from selfid_cli.storage import (
     now,
     reason,
     sha256,
+    sync_folder,
     versions,
     writing,
 )
@@ -216,8 +217,11 @@ class Session:
 
         The new hashes go into the manifest as 'pending' first, then each file is replaced
         (atomically), then the manifest is committed. A file matching either its recorded or
-        its pending hash loads; anything else is refused as modified. ``journal_lines``: the
-        journal lines D holds (None: as many as the journal has).
+        its pending hash loads; anything else is refused as modified. A first save needs no
+        pending step: a file the manifest does not list is not loaded. Each step is durable
+        before the next is made (``sync_folder``); the commit is durable with the next write
+        of the folder synced (the run's end). ``journal_lines``: the journal lines D holds
+        (None: as many as the journal has).
         """
         lines = len(journal.read_points(self.path / journal.JOURNAL)) if journal_lines is None else journal_lines
         blobs: dict[str, tuple[bytes, dict[str, Any]]] = {
@@ -225,13 +229,16 @@ class Session:
         if model is not None:
             blobs[MODEL] = (joblib_bytes(model), {"points": getattr(model, "n_points_", None)})
         arts = self.manifest["artifacts"]
-        for name, (data, extra) in blobs.items():
-            entry = arts.setdefault(name, {})
-            entry["pending"] = sha256(data)
-            entry.update({f"pending_{k}": v for k, v in extra.items()})
-        self._save_manifest()
+        if any(name in arts for name in blobs):  # files the manifest lists are replaced: say so first
+            for name, (data, extra) in blobs.items():
+                entry = arts.setdefault(name, {})
+                entry["pending"] = sha256(data)
+                entry.update({f"pending_{k}": v for k, v in extra.items()})
+            self._save_manifest()
+            sync_folder(self.path)
         for name, (data, _) in blobs.items():
             atomic_write_bytes(self.path / name, data)
+        sync_folder(self.path)  # the files (and the journal they hold) before the manifest that lists them
         for name, (data, extra) in blobs.items():
             arts[name] = {"sha256": sha256(data), "bytes": len(data), "written": now(), **extra}
         self._save_manifest()
@@ -329,6 +336,7 @@ class Session:
                "status": "running", "pid": os.getpid(), "log": f"runs/{name}.mcap", "info": info}
         self.manifest["runs"].append(run)
         self._save_manifest()
+        sync_folder(self.path)  # on record before the run does anything: after a power loss it reads 'crashed'
         return run
 
     def log_path(self, run: dict) -> Path:

@@ -5,6 +5,12 @@ rename, fsync of the folder), so a crash leaves either the old or the new versio
 a file. A write that fails (disk full, permission denied, a folder where a file should be)
 raises ``StorageError`` naming the file and the system's reason, in one line, with no chained
 traceback; the temporary file is removed.
+
+The fsync of the file before its rename is what makes a crash leave a whole file; the fsync
+of the folder after it only makes the rename itself durable. Inside ``folder_syncs_deferred``
+(a command run: lifecycle.execute) the folder's fsync waits for the end of the block, once for
+all the renames in it, except where one write must be durable before the next is made
+(``sync_folder``: the session's ordering points, session.py).
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import json
 import os
 import platform
 import tempfile
+import threading
 from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
@@ -58,6 +65,50 @@ def writing(path: Path | str, what: str = "cannot write") -> Iterator[None]:
         raise StorageError(f"{path}: {what}: {reason(exc)}") from None
 
 
+class _Deferred(threading.local):
+    def __init__(self) -> None:
+        self.depth = 0
+        self.folders: dict[Path, None] = {}  # renamed into since their last fsync, in order
+
+
+_DEFERRED = _Deferred()
+
+
+@contextlib.contextmanager
+def folder_syncs_deferred() -> Iterator[None]:
+    """Leave the folder fsyncs of the atomic writes inside to the end of the block (in this
+    thread): each folder written to is synced once there, also when the block is left by an
+    exception."""
+    _DEFERRED.depth += 1
+    try:
+        yield
+    finally:
+        _DEFERRED.depth -= 1
+        if _DEFERRED.depth == 0:
+            for folder in list(_DEFERRED.folders):
+                sync_folder(folder)
+
+
+def sync_folder(folder: Path | str) -> None:
+    """Make the renames into ``folder`` durable now (an ordering point: what is written next
+    must not reach the disk before them); nothing to do if none is pending."""
+    folder = Path(folder)
+    if folder in _DEFERRED.folders:
+        del _DEFERRED.folders[folder]
+        _fsync_folder(folder)
+
+
+def _fsync_folder(folder: Path) -> None:
+    try:
+        dfd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that a crash leaves the old file or the new one."""
     path = Path(path)
@@ -74,14 +125,10 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
-    try:  # make the rename durable too
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+    if _DEFERRED.depth:  # the rename is made durable at the end of the block (or by sync_folder)
+        _DEFERRED.folders[path.parent] = None
+    else:
+        _fsync_folder(path.parent)
 
 
 def atomic_write_json(path: Path, obj: Any) -> None:
