@@ -1,7 +1,7 @@
 """The settled start grasp, computed once per process and reused by every plant built the same.
 
 Settling the start grasp (close each finger until it touches, squeeze, let the hand come to
-rest) takes about 0.17 s of MuJoCo steps and is a deterministic function of the compiled model
+rest) takes 0.1-0.25 s of MuJoCo steps and is a deterministic function of the compiled model
 and the grasp's inputs, so the many cells of a sweep that a worker process runs on one object
 and configuration settle the same grasp again and again. ``MEMO`` keeps each settled state
 once per process (a sweep's workers are processes of their own: each settles every key once)
