@@ -35,7 +35,7 @@ VARIANTS: dict[str, AlgorithmParams] = {
     "default": AlgorithmParams(variant="default"),
     "paper": AlgorithmParams(
         variant="paper",
-        exploration=ExplorationParams(mirrored=False),
+        exploration=ExplorationParams(mirrored=False, adapt="density"),
         model=ModelParams(mean="constant", pom_dims=3),
         mpc=MPCParams(noise="variance", aim_offset=0, clip_to_bounds=False),
         loop=LoopParams(),

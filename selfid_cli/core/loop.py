@@ -48,7 +48,7 @@ class ExplorationParams:
         default="random", help="the random initial actions: 'random' (uniform, the paper) or 'spread' (mirrored pairs whose "
                                "directions are evenly spread: few actions span the control plane)")
     adapt: Literal["density", "random", "spread"] = param(
-        default="density", help="how adapting actions are chosen: 'density' (Eq. 5, the paper), 'random' (like the initial "
+        default="spread", help="how adapting actions are chosen: 'density' (Eq. 5, the paper), 'random' (like the initial "
                                 "random actions) or 'spread' (mirrored pairs spread in direction: they cannot repeat or ratchet)")
 
 
