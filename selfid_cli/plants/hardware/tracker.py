@@ -6,13 +6,17 @@ A frame without exactly one good detection of the POM tag (right id, hamming <= 
 decision margin >= min) does not count; after ``max_retry_frames`` such frames the run stops
 with "tag lost" -- a control is never executed without a fresh observation.
 
-One detector per process (pupil-apriltags can crash at exit when several are destroyed, see
-shared/reference/NOTES.md): ``detector()`` creates it once and keeps it.
+One detector per process and settings (pupil-apriltags can crash at exit when several are
+destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
+detections on one detector take turns (the C detector is not reentrant: two threads sharing it
+would share its worker pool). The C library's own diagnostics ("more than one new minima found")
+are kept off the command's output around each detection (quiet.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import threading
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -20,22 +24,34 @@ import numpy as np
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.camera import FrameSource
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig
+from selfid_cli.plants.hardware.quiet import c_output_silenced
 
 _DETECTORS: dict = {}
+_TURNS: dict = {}  # a lock per detector: one detection at a time on it
+_CREATING = threading.Lock()
+
+
+def _key(cfg: TrackerConfig) -> tuple:
+    return (cfg.family, cfg.threads, cfg.quad_decimate)
 
 
 def detector(cfg: TrackerConfig):
     """The process's detector for this family and settings (created once, never destroyed)."""
-    key = (cfg.family, cfg.threads, cfg.quad_decimate)
-    if key not in _DETECTORS:
-        try:
-            from pupil_apriltags import Detector
-        except ImportError:  # pragma: no cover - a dependency
-            from selfid_cli.errors import UserError
-            raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
-        _DETECTORS[key] = Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate,
-                                   refine_edges=1)
+    key = _key(cfg)
+    with _CREATING:
+        if key not in _DETECTORS:
+            _DETECTORS[key] = _create(cfg)
+            _TURNS[key] = threading.Lock()
     return _DETECTORS[key]
+
+
+def _create(cfg: TrackerConfig):
+    try:
+        from pupil_apriltags import Detector
+    except ImportError:  # pragma: no cover - a dependency
+        from selfid_cli.errors import UserError
+        raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
+    return Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate, refine_edges=1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +87,7 @@ class TagTracker:
             K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
             self._maps = cv2.initUndistortRectifyMap(K, dist, None, K, (cam.width, cam.height), cv2.CV_16SC2)
         self.detector = detector(cfg)
+        self._turn = _TURNS[_key(cfg)]
 
     def sight(self, frame: np.ndarray, origin: tuple[int, int] | None = None) -> TagSighting | None:
         """The POM tag in one frame, or None if it is absent or ambiguous.
@@ -89,9 +106,11 @@ class TagTracker:
             frame = cv2.remap(frame, self._maps[0], self._maps[1], cv2.INTER_LINEAR)
         # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
         # principal point in its convention, and report the centre in OpenCV's
-        dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
-                                    camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5, self.cam.cy - y0 + 0.5),
-                                    tag_size=self.cfg.tag_size_mm / 1000.0)
+        image = np.ascontiguousarray(frame, dtype=np.uint8)
+        with self._turn, c_output_silenced():
+            dets = self.detector.detect(image, estimate_tag_pose=True, tag_size=self.cfg.tag_size_mm / 1000.0,
+                                        camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5,
+                                                       self.cam.cy - y0 + 0.5))
         mine = [d for d in dets if d.tag_id == self.cfg.tag_id and d.hamming <= self.cfg.max_hamming
                 and d.decision_margin >= self.cfg.min_decision_margin]
         if len(mine) != 1:
