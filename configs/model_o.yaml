@@ -12,6 +12,7 @@ servos:
     - {id: 3, role: thumb, control: 1, direction: 1, min: 0.27, max: 0.97}
   force_limit: 0.4            # current limit, fraction of stall (the lab's driver uses 0.4)
   profile_velocity_rpm: 30
+  approach_rpm: 5.0           # a servo found outside its travel at start goes back in this slowly (with a warning)
   degrees_per_unit: 1.0       # one action unit = 1 degree of servo rotation (as in the simulator)
   max_step_units: 8.0         # a control never moves more than 8 degrees in one step
   grasp_floor: 0.0           # stop (grasp_weak) below this servo load, fraction of force_limit (0: off; docs/hardware.md)

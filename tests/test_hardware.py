@@ -409,6 +409,41 @@ def test_start_present_keeps_every_motor_where_it_is(tmp_path, emu):
         assert all(abs(m - ticks) <= 1.5 for m in moved.values()), moved
 
 
+def _writes(emu, sid, address):
+    """(request index, value) of every WRITE to ``address`` of servo ``sid``, in order."""
+    out = []
+    for index, pkt in enumerate(pkt for d, pkt in emu.log if d == "rx"):  # rx entries: one per request
+        body = unstuff(pkt[7:-2])
+        if pkt[4] == sid and body[0] == Instruction.WRITE and int.from_bytes(body[1:3], "little") == address:
+            out.append((index, int.from_bytes(body[3:], "little", signed=True)))
+    return out
+
+
+def test_start_present_brings_a_finger_outside_its_travel_in_slowly_and_says_so(tmp_path, emu, capsys):
+    f = tmp_path / "hw.yaml"
+    f.write_text(hw_yaml(emu.port, start="present"))
+    cfg = load_hardware_config(str(f))
+    # finger_right's travel is 0.22..0.92 of 4095 ticks: 901..3767; this is 601 ticks short of its open end
+    emu.servos[1].position = 300.0
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        lines = [x for x in capsys.readouterr().err.splitlines() if x.strip()]
+        assert len(lines) == 1 and "servo 1" in lines[0] and " 300," in lines[0] and "901" in lines[0], lines
+        assert abs(emu.servos[1].position - 901) <= 1.0  # there before the plant is handed over
+        unit = plant.bus.table.speed_unit_rpm
+        emu.wait_until(lambda: len(_writes(emu, 1, 112)) >= 3, what="servo 1's profile velocity set back")
+        (_, normal), (slow_at, slow), (back_at, back) = _writes(emu, 1, 112)[:3]
+        torque_at = [i for i, v in _writes(emu, 1, 64) if v == 1][0]
+        assert normal == round(cfg.servos.profile_velocity_rpm / unit) and back == normal
+        assert slow == round(cfg.servos.approach_rpm / unit) < normal / 4  # a sixth of the speed ...
+        assert slow_at < torque_at < back_at  # ... while it came in, ...
+        states = [(i, p) for i, sid, _, p, _ in (e for k, e in emu.log if k == "reply")
+                  if sid == 1 and len(p) == 14 and i < back_at]  # the state reads (122..135) before
+        assert abs(int.from_bytes(states[-1][1][10:14], "little", signed=True) - 901) <= 1  # ... until it was in
+        # the others were inside their travel: they stay where they are, at their own speed
+        assert len(_writes(emu, 2, 112)) == 1 and len(_writes(emu, 3, 112)) == 1
+    assert _released(emu)
+
+
 def test_goals_outside_the_travel_are_never_sent(hwcfg, emu):
     with HardwarePlant(hwcfg, source=SyntheticCamera(emu)) as plant:
         limits = {m.id: plant._limits(m) for m in hwcfg.servos.motors}

@@ -40,10 +40,6 @@ def _sdk():
     return dynamixel_sdk
 
 
-def _has_header_pattern(data: bytes) -> bool:
-    return b"\xff\xff\xfd" in data
-
-
 class DynamixelBus:
     """The servos of one Model O on one serial port."""
 
@@ -222,14 +218,15 @@ class DynamixelBus:
                     if self.read(i, name) != value:  # read back: an acknowledgement is not a value
                         raise PlantFault(f"servo {i}: {name} did not take {value} (the bus or the servo "
                                          "misbehaves: check the cable, then power-cycle the hand)")
-        speed = max(1, int(round(self.cfg.profile_velocity_rpm / t.speed_unit_rpm)))
+        self.set_speed(self.ids, self.cfg.profile_velocity_rpm)
         for i in self.ids:
-            if t.protocol == 2.0:
-                self.write(i, "profile_velocity", speed)
-                self.write(i, "goal_current", self.force_limit_raw())
-            else:
-                self.write(i, "moving_speed", speed)
-                self.write(i, "torque_limit", self.force_limit_raw())
+            self.write(i, "goal_current" if t.protocol == 2.0 else "torque_limit", self.force_limit_raw())
+
+    def set_speed(self, ids: list[int], rpm: float) -> None:
+        """The speed limit of the servos' moves to their goals (XM: Profile Velocity; RAM)."""
+        speed, t = max(1, int(round(rpm / self.table.speed_unit_rpm))), self.table
+        for i in ids:
+            self.write(i, "profile_velocity" if t.protocol == 2.0 else "moving_speed", speed)
 
     def torque_on(self, goals: dict[int, int]) -> None:
         """Set goals to where each servo is, then enable torque (no jump when torque comes on)."""
@@ -291,7 +288,7 @@ class DynamixelBus:
             group.addParam(i, list(data))
         # dynamixel-sdk 4.1 never byte-stuffs what it sends (shared/reference/NOTES.md): refuse a
         # payload holding the header pattern rather than let the servo misread it
-        if _has_header_pattern(payload):
+        if b"\xff\xff\xfd" in payload:
             raise PlantFault(f"goal payload {payload.hex()} contains FF FF FD; not sent")
         if self.tx is not None:
             self.tx.drain()  # nothing late left to meet the next read

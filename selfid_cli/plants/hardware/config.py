@@ -40,6 +40,7 @@ class ServoConfig:
     motors: tuple[MotorConfig, ...] = param(default_factory=tuple, help="the motors, with their roles")
     force_limit: float = param(default=0.4, help="current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)
     profile_velocity_rpm: float = param(default=30.0, help="servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
+    approach_rpm: float = param(default=5.0, help="speed of the first move of a servo found outside its calibrated travel at start (to the travel's end, with a warning), rev/min", gt=0)
     degrees_per_unit: float = param(default=1.0, help="one action unit is this many degrees of servo rotation", gt=0)
     max_step_units: float = param(default=8.0, help="largest increment of a control per step, action units (larger requests are clipped)", gt=0)
     grasp_floor: float = param(

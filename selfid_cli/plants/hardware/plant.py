@@ -79,7 +79,7 @@ class HardwarePlant(PlantBase):
             self.bus.configure({m.id: self._limits(m) for m in self.motors})
             present = {i: s[0] for i, s in self.bus.read_state().items()}
             self._adopt(present, keep_offsets=(sc.start == "present"))
-            self.bus.torque_on(self.goals_for(self._targets))
+            self._torque_on(present, self.goals_for(self._targets))
             self.source = source or open_source(cfg.camera)
             self.tracker = TagTracker(cfg.tracker, cfg.camera, self.source)
             self._start_grasp()
@@ -146,6 +146,45 @@ class HardwarePlant(PlantBase):
             lo[c] = max(-self._offset[m.id] for m in ms)
             hi[c] = min(1.0 / self._per_unit[m.id] - self._offset[m.id] for m in ms)
         self._lower, self._upper = lo, hi
+
+    # -- torque on ----------------------------------------------------------------------------
+    def _outside(self, present: dict[int, int]) -> dict[int, tuple[int, int, int]]:
+        """The motors further than a degree outside their calibrated travel: id -> (position, lo, hi)."""
+        table = self.bus.table
+        slack = table.ticks_per_rev / 360.0
+        out = {}
+        for m in self.motors:
+            lo, hi = self._limits(m)
+            if not lo - slack <= present[m.id] <= hi + slack:
+                out[m.id] = (present[m.id], lo, hi)
+        return out
+
+    def _torque_on(self, present: dict[int, int], goals: dict[int, int]) -> None:
+        """Torque on, every goal where its servo is -- except for a servo found outside its travel
+        (moved by hand with torque off, or a ``start: present`` grasp closed too far): its goal is
+        the travel's end, so it is warned about and brought there at ``approach_rpm`` before the
+        plant is handed over, not at the servo's full speed."""
+        sc = self.cfg.servos
+        far = self._outside(present)
+        for i, (pos, lo, hi) in far.items():
+            role = next(m.role for m in self.motors if m.id == i)
+            print(f"selfid: warning: servo {i} ({role}) is at {pos}, outside its calibrated travel {lo}..{hi}: "
+                  f"bringing it to {goals[i]} slowly ({sc.approach_rpm:g} rev/min)", file=sys.stderr)
+        if far:
+            self.bus.set_speed(list(far), sc.approach_rpm)
+        self.bus.torque_on(goals)
+        if not far:
+            return
+        ticks_per_s = sc.approach_rpm / 60.0 * self.bus.table.ticks_per_rev
+        longest = max(abs(pos - goals[i]) for i, (pos, _, _) in far.items())
+        self._settle(1.0 + 2.0 * longest / ticks_per_s)  # twice the time the move takes, and a second
+        slack = self.bus.table.ticks_per_rev / 360.0
+        for i in far:
+            now = self._last_state[i][0]
+            if abs(now - goals[i]) > slack:
+                raise PlantFault(f"servo {i} did not come back into its calibrated travel: at {now}, on its way to "
+                                 f"{goals[i]} (blocked? check the finger; torque released)")
+        self.bus.set_speed(list(far), sc.profile_velocity_rpm)
 
     # -- motion -------------------------------------------------------------------------------
     def _move_to(self, targets: np.ndarray, timeout: float) -> None:
