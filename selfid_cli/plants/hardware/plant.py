@@ -178,6 +178,7 @@ class HardwarePlant(PlantBase):
         ticks_per_s = sc.approach_rpm / 60.0 * self.bus.table.ticks_per_rev
         longest = max(abs(pos - goals[i]) for i, (pos, _, _) in far.items())
         self._settle(1.0 + 2.0 * longest / ticks_per_s)  # twice the time the move takes, and a second
+        self._check_errors()
         slack = self.bus.table.ticks_per_rev / 360.0
         for i in far:
             now = self._last_state[i][0]
@@ -195,6 +196,9 @@ class HardwarePlant(PlantBase):
         goals = self.goals_for(targets)
         self.bus.write_goals(goals, {m.id: self._limits(m) for m in self.motors})
         self._settle(timeout)
+        self._check_errors()
+
+    def _check_errors(self) -> None:
         errors = self.bus.hardware_errors()
         if errors:
             detail = "; ".join(f"servo {i}: {', '.join(e)}" for i, e in errors.items())
