@@ -42,7 +42,9 @@ HW_YAML = """servos:
   poll_interval_s: 0.005
 camera: {{source: unused, width: 640, height: 480, fx: 600.0, fy: 600.0, cx: 320.0, cy: 240.0,
           warmup_frames: 0, flush_frames: 0}}
-tracker: {{tag_id: 0, tag_size_mm: 30.0, frames_per_observation: 1, max_retry_frames: 5}}
+# one still frame (the bus is on trial, not the camera): no frozen-feed or tag-motion checks
+tracker: {{tag_id: 0, tag_size_mm: 30.0, frames_per_observation: 1, max_retry_frames: 5, frozen_frames: 0,
+          motion_check_units: 0}}
 """
 
 

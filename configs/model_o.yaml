@@ -42,3 +42,6 @@ tracker:
   min_decision_margin: 20.0
   quad_decimate: 2.0
   threads: 1
+  frozen_frames: 3            # identical frames in a row: the camera feed is frozen, the run stops
+  min_motion_mm: 0.05         # the tag must move at least this (and 4x the tracker's noise) with the servos ...
+  motion_check_units: 6.0     # ... by the time the controls have moved this far, or the run stops

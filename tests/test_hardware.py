@@ -258,7 +258,8 @@ def test_tag_lost_and_ambiguous_tags():
     R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
     good = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height)
     blank = np.full_like(good, 170)
-    cfg = TrackerConfig(tag_id=5, tag_size_mm=30.0, frames_per_observation=2, max_retry_frames=3)
+    # noise-free renders: the same blank frame again and again is no frozen camera here
+    cfg = TrackerConfig(tag_id=5, tag_size_mm=30.0, frames_per_observation=2, max_retry_frames=3, frozen_frames=0)
     trk = TagTracker(cfg, CAM, Frames([blank, good, blank, good]))
     assert np.allclose(trk.pom(), t * 1000, atol=1.0)  # retries through frames without the tag
     trk = TagTracker(cfg, CAM, Frames([blank] * 10))
@@ -352,6 +353,40 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     hw.write_text(hw_yaml(emu.port, baud=1000000))
     code, out, _ = cli("hardware", "check", "--config", hw)
     assert code == 1 and "no servo answered at 1000000 baud" in out
+
+
+STILL = {"frozen": "camera feed frozen: 3 identical frames in a row", "stuck": "the tag does not move with the servos"}
+
+
+@pytest.mark.parametrize("still", ["frozen", "stuck"])
+def test_hardware_check_jog_fails_when_the_tag_does_not_move(tmp_path, emu, monkeypatch, cli, still):
+    cam = SyntheticCamera(emu, **{still: True})
+    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
+    monkeypatch.setattr("selfid_cli.plants.hardware.check.open_source", lambda cfg: cam)
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hw_yaml(emu.port))
+    code, out, err = cli("hardware", "check", "--config", hw, "--jog", "--frames", "5")
+    assert code == 1, out + err
+    problems = [x for x in out.splitlines() if "problem" in x]
+    assert len(problems) == 1 and STILL[still] in problems[0], out
+    if still == "stuck":  # the camera and servo checks pass: the jog finds it, naming the control
+        assert "control 0 (fingers) +3 units moved the tag by" in problems[0]
+    assert "all checks passed" not in out
+    assert _released(emu)
+
+
+@pytest.mark.parametrize("still", ["frozen", "stuck"])
+def test_explore_stops_when_the_tag_does_not_move(tmp_path, emu, hw_session, cli, still):
+    run, cam = hw_session
+    setattr(cam, still, True)
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "12", "--config", str(run), "-q")
+    assert code == 1, out + err
+    status = [x for x in out.splitlines() if x.startswith("status")]
+    expected = STILL["frozen"] if still == "frozen" else "the tag does not move with the servos"
+    assert len(status) == 1 and "fault" in status[0] and expected in status[0], out
+    from selfid_cli.session import Session
+    assert len(Session.open(tmp_path / "s").load_dataset() or ()) < 12  # stopped early, not after all 12
+    assert _released(emu)
 
 
 def test_hardware_emulate_prints_the_port_writes_frames_and_stops(cli, tmp_path):

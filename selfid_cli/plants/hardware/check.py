@@ -86,7 +86,7 @@ def _camera(cfg, frames: int, console) -> bool:
         for _ in range(frames):
             n += 1
             t0 = time.perf_counter()
-            frame = source.read()
+            frame, _ = tracker.frame()  # a frozen feed (identical frames) is a problem
             t1 = time.perf_counter()
             s = tracker.sight(frame)
             t_detect += time.perf_counter() - t1
@@ -124,11 +124,16 @@ def _jog(cfg, console, units: float = 3.0) -> bool:
                 u = np.zeros(2)
                 u[c] = units
                 z1 = plant.execute(u).z
-                z2 = plant.execute(-u).z
                 d = z1 - z0
+                moved, floor = float(np.linalg.norm(d[:2])), plant.tracker.motion_floor_mm()
+                if moved < floor:  # a held object moves 0.2-0.4 mm per unit (docs/hardware.md)
+                    raise PlantFault(f"control {c} ({name}) +{units:g} units moved the tag by {moved:.3f} mm, less than "
+                                     f"the tracker's noise allows ({floor:.3f} mm): the tag does not move with the "
+                                     "servos -- is it stuck to the table or the palm rather than the object? is the "
+                                     "object held?")
+                z2 = plant.execute(-u).z
                 console.print(f"  control {c} ({name}) +{units:g}: POM moved {np.round(d[:2], 3).tolist()} mm "
-                              f"({np.linalg.norm(d[:2]) / units:.3f} mm/unit); back within "
-                              f"{np.linalg.norm((z2 - z0)[:2]):.3f} mm")
+                              f"({moved / units:.3f} mm/unit); back within {np.linalg.norm((z2 - z0)[:2]):.3f} mm")
                 z0 = z2
     except (UserError, PlantFault) as exc:
         console.print(f"  [red]problem[/red]: {exc}")

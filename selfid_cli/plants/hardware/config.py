@@ -92,6 +92,17 @@ class TrackerConfig:
     min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ambiguous and ignored", ge=0)
     quad_decimate: float = param(default=2.0, help="pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)
     threads: int = param(default=1, help="detector threads", ge=1)
+    frozen_frames: int = param(default=3, help="this many byte-identical frames in a row stop the run, 'camera feed frozen' "
+                               "(a live sensor's noise makes every frame differ; 0: never)", ge=0)
+    min_motion_mm: float = param(default=0.05, help="the least the tag must move (image plane) to count as moving with the "
+                                 "servos; the floor is also 4 standard deviations of the tracker's measured noise", ge=0)
+    motion_check_units: float = param(default=6.0, help="once the controls have moved this far in all from the start of a "
+                                      "run (action units) while the tag has not moved by that floor, the run stops: the "
+                                      "tag is not moving with the servos (0: never)", ge=0)
+
+    def __post_init__(self):
+        if self.frozen_frames == 1:
+            raise ParamError("frozen_frames", "must be 0 (off) or at least 2 (a frame always equals itself)")
 
 
 @params

@@ -16,6 +16,12 @@ logged), so no goal leaves a motor's calibrated travel and no motor moves more t
 line of defence (in current-based position mode the servos' own position limits do not apply).
 After the motion settles the hardware error status is read; any error stops the run.
 
+The tag must move with the servos: from the first observation of a run until the tag has been
+seen to move by the tracker's ``motion_floor_mm`` (4 standard deviations of its measured noise,
+at least ``tracker.min_motion_mm``), the controls' motion is summed, and once it reaches
+``tracker.motion_check_units`` the run stops: the tag is stuck to the table or the palm, or the
+object is not held. (A frozen camera is caught before, by the tracker: identical frames.)
+
 Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
 context manager), SIGTERM and SIGHUP (``signals.Terminated``, exit 128 + signal, while the plant is open) and
 interpreter exit (atexit). Stop signals are handled by a flag (``selfid_cli.signals``): the first
@@ -71,6 +77,10 @@ class HardwarePlant(PlantBase):
         self._targets = np.zeros(2)
         self._last_state: dict = {}
         self._update_bounds()
+        self._first_z: np.ndarray | None = None  # the run's first POM, until the tag is seen to move
+        self._travel = 0.0   # the controls' motion since then, action units
+        self._moved = 0.0    # the farthest the tag has been from there, mm (image plane)
+        self._following = False
         try:
             self._guard.enter_context(signals.guard())  # stop signals by a flag while the plant is open
             self.bus.open()
@@ -226,7 +236,27 @@ class HardwarePlant(PlantBase):
     # -- Plant interface ----------------------------------------------------------------------
     def observe(self) -> Observation:
         z = self.tracker.pom()
+        self._watch_motion(z)
         return Observation(z=z, z_true=None, targets=self._targets.copy())
+
+    def _watch_motion(self, z: np.ndarray) -> None:
+        """Stop a run whose tag does not move with the servos (see the module docstring)."""
+        if self._following:
+            return
+        if self._first_z is None:
+            self._first_z = z[:2].copy()
+            return
+        self._moved = max(self._moved, float(np.linalg.norm(z[:2] - self._first_z)))
+        floor = self.tracker.motion_floor_mm()
+        if self._moved >= floor:
+            self._following = True
+            return
+        check = self.cfg.tracker.motion_check_units
+        if check and self._travel >= check:
+            raise PlantFault(f"the tag does not move with the servos: the controls moved {self._travel:.1f} units and "
+                             f"the tag stayed within {self._moved:.3f} mm of where it was, less than the tracker's "
+                             f"noise allows ({floor:.3f} mm; tracker.min_motion_mm, motion_check_units) -- is the tag "
+                             "stuck to the table or the palm rather than the object? is the object held?")
 
     def execute(self, u: np.ndarray) -> Observation:
         if self._closed:
@@ -238,6 +268,7 @@ class HardwarePlant(PlantBase):
         new = np.clip(self._targets + step, self._lower, self._upper)
         applied = new - self._targets
         self._targets = new
+        self._travel += float(np.linalg.norm(applied))
         self._move_to(new, self.cfg.servos.settle_timeout_s)
         self._check_margin()
         obs = self.observe()  # fresh frames, taken after the motion settled

@@ -4,7 +4,11 @@ No hand-eye calibration: the POM is where the camera sees the tag (Sec. VI of th
 tag's translation from pupil-apriltags' pose, averaged over a few fresh frames after each step.
 A frame without exactly one good detection of the POM tag (right id, hamming <= max,
 decision margin >= min) does not count; after ``max_retry_frames`` such frames the run stops
-with "tag lost" -- a control is never executed without a fresh observation.
+with "tag lost" -- a control is never executed without a fresh observation. ``frozen_frames``
+byte-identical frames in a row stop it with "camera feed frozen": a live camera's sensor noise
+makes every frame differ, so a repeated frame is a stalled driver or a dead feed, whose POM
+would never move. The frames of each observation also give the tracker's noise (their spread),
+from which ``motion_floor_mm`` says how far the tag must move to have moved at all.
 
 One detector per process and settings (pupil-apriltags can crash at exit when several are
 destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
@@ -16,6 +20,7 @@ are kept off the command's output around each detection (quiet.py).
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
 from typing import Protocol, runtime_checkable
 
@@ -88,6 +93,45 @@ class TagTracker:
             self._maps = cv2.initUndistortRectifyMap(K, dist, None, K, (cam.width, cam.height), cv2.CV_16SC2)
         self.detector = detector(cfg)
         self._turn = _TURNS[_key(cfg)]
+        self._last: tuple[np.ndarray, tuple[int, int] | None] | None = None  # the frame read before
+        self._repeats = 0  # frames in a row equal to it
+        self._variance = (0.0, 0)  # sum of the observations' frame-to-frame variances (image plane), count
+
+    def frame(self) -> tuple[np.ndarray, tuple[int, int] | None]:
+        """The next frame from the source (a region and its origin, or a full frame and None),
+        checked against the one before: ``frozen_frames`` identical ones in a row are a fault."""
+        if isinstance(self.source, RegionSource):
+            frame, origin = self.source.read_region()
+        else:
+            frame, origin = self.source.read(), None
+        n = self.cfg.frozen_frames
+        if n:
+            last = self._last
+            same = (last is not None and last[1] == origin and last[0].shape == frame.shape
+                    and np.array_equal(last[0], frame))
+            self._repeats = self._repeats + 1 if same else 1
+            self._last = (frame.copy(), origin)  # a copy: a source may reuse its buffer
+            if self._repeats >= n:
+                raise PlantFault(f"camera feed frozen: {self._repeats} identical frames in a row from "
+                                 f"{getattr(self.source, 'description', 'the camera')} (a live camera's noise makes "
+                                 "every frame differ: check its cable and driver, and that no other program holds it)")
+        return frame, origin
+
+    def noise_mm(self) -> float | None:
+        """The tracker's noise: the standard deviation of one frame's POM about its observation's
+        mean, in the image plane (one axis, mm), pooled over the observations so far (None: no
+        observation of two frames yet)."""
+        total, n = self._variance
+        return math.sqrt(total / n) if n else None
+
+    def motion_floor_mm(self) -> float:
+        """The least distance between two observations that is not the tracker's noise: 4
+        standard deviations of their difference (a still tag exceeds it once in 3,000 pairs), and
+        at least ``min_motion_mm``."""
+        noise = self.noise_mm()
+        if noise is None:
+            return self.cfg.min_motion_mm
+        return max(self.cfg.min_motion_mm, 4.0 * noise * math.sqrt(2.0 / self.cfg.frames_per_observation))
 
     def sight(self, frame: np.ndarray, origin: tuple[int, int] | None = None) -> TagSighting | None:
         """The POM tag in one frame, or None if it is absent or ambiguous.
@@ -133,11 +177,10 @@ class TagTracker:
                 raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
                                  f"{tried} frames from {self.source.description}")
             tried += 1
-            if isinstance(self.source, RegionSource):
-                crop, origin = self.source.read_region()
-                s = self.sight(crop, origin)
-            else:
-                s = self.sight(self.source.read())
+            s = self.sight(*self.frame())
             if s is not None:
                 got.append(s.position_mm)
+        if len(got) >= 2:
+            total, n = self._variance
+            self._variance = (total + float(np.var(np.asarray(got)[:, :2], axis=0, ddof=1).mean()), n + 1)
         return np.mean(got, axis=0)
