@@ -35,3 +35,10 @@ class StorageError(UserError):
     line, exit code 1. The run it happened in is never recorded as finished."""
 
     exit_code = 1
+
+
+class SetupError(UserError):
+    """The plant could not be set up, a fault before any action (a servo that does not take its
+    configuration): one line, exit code 1; no run was recorded."""
+
+    exit_code = 1

@@ -1,13 +1,18 @@
 """One owner of a command run's lifecycle, from a validated plan to a saved session.
 
-``execute(plan)`` opens (or creates) the session, takes its lock, and only then reads what the
-run starts from (dataset, model, the journal's points of runs that never saved); it runs the plan
-inside a ``CommandRun``: a context manager that registers the run, opens its MCAP log, its
-journal and the plant on entry, and on exit -- whatever happened: finished, failed, Ctrl-C,
-SIGTERM or SIGHUP -- closes the plant (torque off on the real hand), saves the dataset and the
-models, writes the summary, finishes the log and records the run's status. The status is
-decided in ``settle_status``; a save that fails makes the run 'failed', never 'finished', and
-is raised afterwards as one ``StorageError``.
+``execute(plan)`` opens the session, takes its lock, and only then reads what the run starts
+from (dataset, model, the journal's points of runs that never saved); then it sets up the plant
+(``_bring_up``), and only once the plant is up does it write anything: a setup that fails before
+any action -- a port that cannot be opened, a servo that does not take its configuration --
+leaves no run behind, the session as it was (a new session is created only after its plant is
+up, so none is left either), and is one line (a ``UserError``, exit 2, or a ``SetupError``, exit
+1). A start grasp that does not hold (a ``PlantFault`` with an outcome: grasp_lost, ...) is the
+run's result and recorded, as a sweep counts it. The plan then runs inside a ``CommandRun``: a
+context manager that registers the run, opens its MCAP log and its journal on entry, and on
+exit -- whatever happened: finished, failed, Ctrl-C, SIGTERM or SIGHUP -- closes the plant
+(torque off on the real hand), saves the dataset and the models, writes the summary, finishes
+the log and records the run's status. The status is decided in ``settle_status``; a save that
+fails makes the run 'failed', never 'finished', and is raised afterwards as one ``StorageError``.
 
 Every dataset point is in the journal before the log's record of the action that made it is
 flushed, so whatever a killed run's log shows it did is in the session (journal.py).
@@ -31,7 +36,7 @@ from selfid_cli.core.model import Dataset, ManipulationModel
 from selfid_cli.core.plant import Plant, PlantFault
 from selfid_cli.core.records import ControlRecord, EventKind, EventRecord, ObservationRecord, Phase, Record, RunStatus
 from selfid_cli.core.trajectory import Trajectory
-from selfid_cli.errors import StorageError, UserError
+from selfid_cli.errors import SetupError, StorageError, UserError
 from selfid_cli.journal import JournalWriter, Point
 from selfid_cli.mcaplog import McapLog, Mirror
 from selfid_cli.plants import registry
@@ -105,6 +110,32 @@ def settle_status(state_status: RunStatus | None, exc: BaseException | None) -> 
     return RunStatus.FAILED, f"{type(exc).__name__}: {exc}"
 
 
+@dataclasses.dataclass
+class Setup:
+    """A plant set up for a run (or the start grasp's outcome that ended it: ``failure``) and the
+    run's algorithm seed; ``started``: when the setup began (the run's wall time counts it)."""
+
+    plant: Plant | None
+    failure: PlantFault | None
+    alg_seed: np.random.SeedSequence
+    started: float
+
+
+def _bring_up(plan: RunPlan, run_id: int, session_seed: int) -> Setup:
+    """The plant of run ``run_id``, before anything of the run is written (see the module
+    docstring): an outcome of the start grasp is returned, any other failure raised -- a
+    ``PlantFault`` as a ``SetupError``, a ``UserError``, a signal or a bug as they are."""
+    started = time.perf_counter()
+    plant_seed, alg_seed = np.random.SeedSequence([plan.seed, run_id]).spawn(2)
+    try:
+        plant = registry.make_plant(plan.cfg.backend, plan.cfg.plant, plan.obj.spec, plant_seed, session_seed)
+    except PlantFault as exc:
+        if RunStatus(exc.status) == RunStatus.FAULT:
+            raise SetupError(f"{exc} (the setup failed before any action; no run recorded)") from None
+        return Setup(None, exc, alg_seed, started)  # e.g. the start grasp did not hold
+    return Setup(plant, None, alg_seed, started)
+
+
 class _Tee:
     """Records to the log and to the progress display. The observation after an exploratory or
     adapting action is flushed only once its dataset point is in the journal."""
@@ -125,26 +156,31 @@ class _Tee:
 class CommandRun:
     """The run of one plan on an open, locked session (see the module docstring)."""
 
-    def __init__(self, session: Session, plan: RunPlan, progress: Progress,
+    def __init__(self, session: Session, plan: RunPlan, progress: Progress, setup: Setup,
                  dataset: Dataset | None, model: ManipulationModel | None, recovered: list[Point] | None = None,
                  live: Mirror | None = None):
         self.session, self.plan, self.progress, self.live = session, plan, progress, live
         self.dataset, self.model = dataset, model
         self.recovered = recovered or []
         self.runner: Runner | None = None
-        self.plant: Plant | None = None
+        self.plant: Plant | None = setup.plant  # this run's from now on: closed whatever happens
+        self.alg_seed = setup.alg_seed
         self.journal: JournalWriter | None = None
-        self.setup_failure: PlantFault | None = None
+        self.setup_failure: PlantFault | None = setup.failure
         self.outcome: Outcome | None = None
         self.log: McapLog | None = None
         self.signal: int | None = None
         self.grasp_held: bool | None = None
-        self.t_start = time.perf_counter()
+        self.t_start = setup.started
 
     def __enter__(self) -> CommandRun:
         plan = self.plan
         info = dataclasses.replace(plan.info, session=str(self.session.path))
-        self.run = self.session.begin_run(plan.command, info.to_dict())
+        try:
+            self.run = self.session.begin_run(plan.command, info.to_dict())
+        except BaseException:
+            self._close_plant()
+            raise
         info = dataclasses.replace(info, run=self.run["name"])
         self.log_path = self.session.log_path(self.run)
         try:
@@ -158,16 +194,12 @@ class CommandRun:
                 self._log_event(EventKind.DATASET_RECOVERED, f"{len(self.recovered)} dataset points of run(s) "
                                 f"{', '.join(map(str, runs))} recovered from the journal", points=len(self.recovered),
                                 runs=runs)
-            plant_seed, alg_seed = np.random.SeedSequence([plan.seed, self.run["id"]]).spawn(2)
-            try:
-                self.plant = registry.make_plant(plan.cfg.backend, plan.cfg.plant, plan.obj.spec, plant_seed,
-                                                 int(self.session.setup.get("seed", 0)))
-            except PlantFault as exc:  # e.g. the start grasp did not hold
-                self.setup_failure = exc
-                status, _ = settle_status(None, exc)
-                self._log_event(EventKind.TRACE_FAILED, f"{status}: {exc}", status=status)
+            if self.setup_failure is not None:  # e.g. the start grasp did not hold
+                status, _ = settle_status(None, self.setup_failure)
+                self._log_event(EventKind.TRACE_FAILED, f"{status}: {self.setup_failure}", status=status)
                 return self
-            self.runner = Runner(self.plant, plan.cfg.algorithm, np.random.default_rng(alg_seed),
+            assert self.plant is not None  # set up, or the setup's failure is known
+            self.runner = Runner(self.plant, plan.cfg.algorithm, np.random.default_rng(self.alg_seed),
                                  _Tee(self.log, self.progress), dataset=self.dataset, model=self.model)
             self.runner.dataset.listener = self._record_point
         except BaseException as exc:
@@ -262,8 +294,7 @@ class CommandRun:
             more = f" (and {len(problems) - 1} more failed writes)" if len(problems) > 1 else ""
             raise StorageError(f"{problems[0]}{more}; the run is recorded as failed")
 
-    def _save(self) -> list[str]:
-        """Close the plant and the journal, save D and the models; what failed, in one line each."""
+    def _close_plant(self) -> list[str]:
         problems = []
         try:
             if self.plant is not None:
@@ -274,6 +305,11 @@ class CommandRun:
                 self.plant.close()
         except Exception as exc:  # closing must go on to the saving
             problems.append(f"closing the plant failed: {exc}")
+        return problems
+
+    def _save(self) -> list[str]:
+        """Close the plant and the journal, save D and the models; what failed, in one line each."""
+        problems = self._close_plant()
         if self.journal is not None:
             try:
                 self.journal.close()
@@ -330,15 +366,25 @@ def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: Manip
 
 
 def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None = None) -> Outcome:
-    """Run a plan: open or create its session, lock it, load, run, save (see CommandRun).
-    ``live``: a mirror of the run's log (a selfid_cli.livestream.LiveStream), or None."""
-    with folder_syncs_deferred():  # the session's renames durable at the end, once (and at its ordering points)
-        session = _open_session(plan)
-        with session.lock():
-            dataset, model, recovered = _starting_point(session, plan)
-            info = _info(session, plan, dataset, model)
-            run = CommandRun(session, dataclasses.replace(plan, info=info), progress, dataset, model, recovered, live)
-            with run:
-                run.body()
+    """Run a plan: lock its session, load, set up the plant, run, save (see the module docstring;
+    a new session is created once its plant is up). ``live``: a mirror of the run's log (a
+    selfid_cli.livestream.LiveStream), or None."""
+    setup = _bring_up(plan, 1, int(plan.create.get("seed", 0))) if plan.create is not None else None
+    try:
+        with folder_syncs_deferred():  # the session's renames durable at the end, once (and at its ordering points)
+            session = _open_session(plan)
+            with session.lock():
+                dataset, model, recovered = _starting_point(session, plan)
+                if setup is None:
+                    setup = _bring_up(plan, session.next_run_id(), int(session.setup.get("seed", 0)))
+                info = _info(session, plan, dataset, model)
+                run = CommandRun(session, dataclasses.replace(plan, info=info), progress, setup, dataset, model,
+                                 recovered, live)
+                setup = None  # the run's now: it closes the plant
+                with run:
+                    run.body()
+    finally:
+        if setup is not None and setup.plant is not None:  # set up, but the run never began
+            setup.plant.close()
     assert run.outcome is not None
     return run.outcome

@@ -328,9 +328,13 @@ class Session:
                 f.close()
 
     # -- runs ---------------------------------------------------------------------------------
+    def next_run_id(self) -> int:
+        """The id the next ``begin_run`` gives (runs are numbered from 1)."""
+        return len(self.manifest["runs"]) + 1
+
     def begin_run(self, command: str, info: dict) -> dict:
         """Register a run (status 'running') and return its entry, with the log path."""
-        n = len(self.manifest["runs"]) + 1
+        n = self.next_run_id()
         name = f"{n:03d}-{command}"
         run = {"id": n, "name": name, "command": command, "started": now(), "finished": None,
                "status": "running", "pid": os.getpid(), "log": f"runs/{name}.mcap", "info": info}

@@ -234,3 +234,42 @@ def test_a_signal_while_the_process_exits_after_a_finished_run_exits_like_a_stop
     assert f"{signal.Signals(sig).name} while exiting" in err and "Traceback" not in err
     assert Session.open(s).manifest["runs"][-1]["status"] == "finished"
     assert len(Session.open(s).load_dataset()) == 6
+
+
+def _files(folder):
+    """Every file of a session and its bytes (the lock file aside: each command writes its pid there)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != ".lock"}
+
+
+@pytest.mark.parametrize("failure, code", [("user", 2), ("fault", 1)])
+def test_a_setup_that_fails_leaves_no_run_and_no_new_session(toy, tmp_path, cli, failure, code):
+    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(f"backend: toy\ntoy: {{fail_at_start: {failure}}}\n{blocking.FAST}")
+    c, out, err = cli("explore", "--session", tmp_path / "new" / "s", "--config", broken, "--initial", "4", "-q")
+    lines = err.strip().splitlines()
+    assert c == code and len(lines) == 1 and "toy:" in lines[0] and "Traceback" not in err, out + err
+    assert not out.strip()  # no summary: there was no run
+    assert not (tmp_path / "new").exists()  # the folder it would have made, parents too
+    (tmp_path / "empty").mkdir()  # a folder given empty stays, empty
+    c, out, err = cli("trace", "square", "--create", "--session", tmp_path / "empty", "--config", broken, "-q")
+    assert c == code and list((tmp_path / "empty").iterdir()) == [], out + err
+    s = tmp_path / "s"
+    c, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "4", "-q")
+    assert c == 0, out + err
+    before = _files(s)
+    for args in (["explore", "--session", s, "--initial", "4"], ["trace", "square", "--session", s]):
+        c, out, err = cli(*args, "--config", broken, "-q")
+        assert c == code and len(err.strip().splitlines()) == 1 and not out.strip(), out + err
+        assert _files(s) == before  # the session as it was: no run, no log, nothing rewritten
+
+
+def test_a_start_grasp_that_does_not_hold_is_a_run_of_its_own(toy, tmp_path, cli):
+    """Not a setup failure but an outcome (the simulated start grasp, which a sweep counts): recorded."""
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(f"backend: toy\ntoy: {{fail_at_start: grasp}}\n{blocking.FAST}")
+    c, out, err = cli("explore", "--session", tmp_path / "s", "--config", broken, "--initial", "4", "-q")
+    assert c == 1 and "status    grasp_lost (toy: the start grasp did not hold (test))" in out, out + err
+    run = Session.open(tmp_path / "s").manifest["runs"][-1]
+    assert run["status"] == "grasp_lost" and read_log(tmp_path / "s" / run["log"])["summary"][0]["status"] == "grasp_lost"

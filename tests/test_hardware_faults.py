@@ -245,3 +245,33 @@ def test_duplicate_ids_get_a_hint_and_a_lost_ping_reply_is_not_a_missing_servo(h
                 bus.check()
         finally:
             bus.close_port()
+
+
+# -- a setup that fails before any action leaves nothing behind (issue 12, item 5) ---------------
+def _files(folder):
+    """Every file of a session and its bytes (the lock file aside: each command writes its pid there)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != ".lock"}
+
+
+def test_a_hardware_setup_that_fails_leaves_no_run_and_no_new_session(tmp_path, emu, cli):
+    run = _run_config(tmp_path, emu, count=60)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((tmp_path / "hw.yaml").read_text().replace(f"port: {emu.port}", "port: /dev/nonexistent-selfid"))
+    bad_run = tmp_path / "bad_run.yaml"
+    bad_run.write_text(f"backend: hardware\nhardware: {bad}\n")
+    code, out, err = cli("explore", "--session", tmp_path / "new" / "s", "--initial", "4", "--config", bad_run, "-q")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "cannot open the servo port /dev/nonexistent-selfid" in lines[0], out + err
+    assert not out.strip() and not (tmp_path / "new").exists()  # no run, and no session folder made for it
+    # an explored session whose servo configuration then fails (servo 2 stops answering the profile
+    # velocity's writes): one line, and the session exactly as it was
+    code, out, err = cli("explore", "--session", tmp_path / "s", "--initial", "4", "--config", run, "-q")
+    assert code == 0, out + err
+    before = _files(tmp_path / "s")
+    emu.set_faults(FaultPlan(rules=(FaultRule("drop", servo=2, instruction=Instruction.WRITE, address=112, times=None),)))
+    code, out, err = cli("explore", "--session", tmp_path / "s", "--initial", "4", "--config", run, "-q")
+    lines = err.strip().splitlines()
+    assert code == 1 and len(lines) == 1 and "servo 2" in lines[0] and "Traceback" not in err, out + err
+    assert not out.strip() and _files(tmp_path / "s") == before
+    assert released(emu)

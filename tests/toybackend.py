@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from selfid_cli.core.params import param, params
-from selfid_cli.core.plant import Observation, PlantBase, PlantStatus
+from selfid_cli.core.plant import GraspLost, Observation, PlantBase, PlantFault, PlantStatus
+from selfid_cli.errors import UserError
 from selfid_cli.plants import registry
 
 
@@ -23,6 +24,9 @@ class ToyConfig:
     travel_units: float = param(default=50.0, help="targets are limited to +-travel, action units", gt=0)
     block_after: int = param(default=0, help="after this many steps, write the marker and wait (0: never)", ge=0)
     marker: str = param(default="", help="file the plant writes its pid to when it starts waiting")
+    fail_at_start: str = param(default="", help="the plant's setup fails: 'user' (a UserError, as a port that cannot "
+                               "be opened), 'fault' (a PlantFault, as a servo that stops answering), 'grasp' (the start "
+                               "grasp does not hold: GraspLost); '': it does not")
 
 
 class ToyPlant(PlantBase):
@@ -38,6 +42,11 @@ class ToyPlant(PlantBase):
         self.targets = np.zeros(2)
         self.steps = 0
         self.closed = False
+        failure = {"user": UserError("toy: cannot open the toy's port (test)"),
+                   "fault": PlantFault("toy: servo 9 stopped answering during setup (test)"),
+                   "grasp": GraspLost("toy: the start grasp did not hold (test)")}.get(cfg.fail_at_start)
+        if failure is not None:
+            raise failure
 
     def _obs(self, **kw):
         z = self.z + self.rng.normal(0.0, self.cfg.noise_mm, 3)
