@@ -16,8 +16,9 @@ Threads: the descriptors are the process's, so the first thread in redirects the
 one out restores them (a count under a lock); the main thread does both inside a
 ``signals.critical`` section, so that a Ctrl-C cannot leave the descriptors redirected. A child
 process makes its own scratch files (a forked one must not share the parent's offsets). Cost:
-about ten system calls per use, 17-19 us on this 2-core machine under load
-(benchmarks/tracker_quiet.py; docs/hardware.md, "The tag").
+about ten system calls for the outermost use, 12-18 us on this 2-core machine under load, 5-9 us
+nested (benchmarks/tracker_quiet.py; docs/hardware.md, "The tag"): the tracker takes it once
+per observation, and each detection inside nests.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ One detector per process and settings (pupil-apriltags can crash at exit when se
 destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
 detections on one detector take turns (the C detector is not reentrant: two threads sharing it
 would share its worker pool). The C library's own diagnostics ("more than one new minima found")
-are kept off the command's output around each detection (quiet.py).
+are kept off the command's output around each observation and detection (quiet.py).
 """
 
 from __future__ import annotations
@@ -172,14 +172,15 @@ class TagTracker:
         fresh = getattr(self.source, "fresh", None)
         if fresh is not None:
             fresh()
-        while len(got) < self.cfg.frames_per_observation:
-            if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
-                raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
-                                 f"{tried} frames from {self.source.description}")
-            tried += 1
-            s = self.sight(*self.frame())
-            if s is not None:
-                got.append(s.position_mm)
+        with c_output_silenced():  # once for the observation's frames (each sight's is then nested: cheap)
+            while len(got) < self.cfg.frames_per_observation:
+                if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
+                    raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
+                                     f"{tried} frames from {self.source.description}")
+                tried += 1
+                s = self.sight(*self.frame())
+                if s is not None:
+                    got.append(s.position_mm)
         if len(got) >= 2:
             total, n = self._variance
             self._variance = (total + float(np.var(np.asarray(got)[:, :2], axis=0, ddof=1).mean()), n + 1)
