@@ -258,7 +258,8 @@ def test_tag_lost_and_ambiguous_tags():
     R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
     good = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height)
     blank = np.full_like(good, 170)
-    cfg = TrackerConfig(tag_id=5, tag_size_mm=30.0, frames_per_observation=2, max_retry_frames=3)
+    # noise-free renders: the same blank frame again and again is no frozen camera here
+    cfg = TrackerConfig(tag_id=5, tag_size_mm=30.0, frames_per_observation=2, max_retry_frames=3, frozen_frames=0)
     trk = TagTracker(cfg, CAM, Frames([blank, good, blank, good]))
     assert np.allclose(trk.pom(), t * 1000, atol=1.0)  # retries through frames without the tag
     trk = TagTracker(cfg, CAM, Frames([blank] * 10))
@@ -354,6 +355,40 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
     assert code == 1 and "no servo answered at 1000000 baud" in out
 
 
+STILL = {"frozen": "camera feed frozen: 3 identical frames in a row", "stuck": "the tag does not move with the servos"}
+
+
+@pytest.mark.parametrize("still", ["frozen", "stuck"])
+def test_hardware_check_jog_fails_when_the_tag_does_not_move(tmp_path, emu, monkeypatch, cli, still):
+    cam = SyntheticCamera(emu, **{still: True})
+    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
+    monkeypatch.setattr("selfid_cli.plants.hardware.check.open_source", lambda cfg: cam)
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(hw_yaml(emu.port))
+    code, out, err = cli("hardware", "check", "--config", hw, "--jog", "--frames", "5")
+    assert code == 1, out + err
+    problems = [x for x in out.splitlines() if "problem" in x]
+    assert len(problems) == 1 and STILL[still] in problems[0], out
+    if still == "stuck":  # the camera and servo checks pass: the jog finds it, naming the control
+        assert "control 0 (fingers) +3 units moved the tag by" in problems[0]
+    assert "all checks passed" not in out
+    assert _released(emu)
+
+
+@pytest.mark.parametrize("still", ["frozen", "stuck"])
+def test_explore_stops_when_the_tag_does_not_move(tmp_path, emu, hw_session, cli, still):
+    run, cam = hw_session
+    setattr(cam, still, True)
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "12", "--config", str(run), "-q")
+    assert code == 1, out + err
+    status = [x for x in out.splitlines() if x.startswith("status")]
+    expected = STILL["frozen"] if still == "frozen" else "the tag does not move with the servos"
+    assert len(status) == 1 and "fault" in status[0] and expected in status[0], out
+    from selfid_cli.session import Session
+    assert len(Session.open(tmp_path / "s").load_dataset() or ()) < 12  # stopped early, not after all 12
+    assert _released(emu)
+
+
 def test_hardware_emulate_prints_the_port_writes_frames_and_stops(cli, tmp_path):
     code, out, err = cli("hardware", "emulate", "--ids", "1,2", "--seconds", "0.5",
                          "--frames-dir", tmp_path / "frames", "--frame-count", "2")
@@ -407,6 +442,41 @@ def test_start_present_keeps_every_motor_where_it_is(tmp_path, emu):
         moved = {i: emu.servos[i].position - after[i] for i in (1, 2)}
         ticks = 2.0 / 360 * 4096
         assert all(abs(m - ticks) <= 1.5 for m in moved.values()), moved
+
+
+def _writes(emu, sid, address):
+    """(request index, value) of every WRITE to ``address`` of servo ``sid``, in order."""
+    out = []
+    for index, pkt in enumerate(pkt for d, pkt in emu.log if d == "rx"):  # rx entries: one per request
+        body = unstuff(pkt[7:-2])
+        if pkt[4] == sid and body[0] == Instruction.WRITE and int.from_bytes(body[1:3], "little") == address:
+            out.append((index, int.from_bytes(body[3:], "little", signed=True)))
+    return out
+
+
+def test_start_present_brings_a_finger_outside_its_travel_in_slowly_and_says_so(tmp_path, emu, capsys):
+    f = tmp_path / "hw.yaml"
+    f.write_text(hw_yaml(emu.port, start="present"))
+    cfg = load_hardware_config(str(f))
+    # finger_right's travel is 0.22..0.92 of 4095 ticks: 901..3767; this is 601 ticks short of its open end
+    emu.servos[1].position = 300.0
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        lines = [x for x in capsys.readouterr().err.splitlines() if x.strip()]
+        assert len(lines) == 1 and "servo 1" in lines[0] and " 300," in lines[0] and "901" in lines[0], lines
+        assert abs(emu.servos[1].position - 901) <= 1.0  # there before the plant is handed over
+        unit = plant.bus.table.speed_unit_rpm
+        emu.wait_until(lambda: len(_writes(emu, 1, 112)) >= 3, what="servo 1's profile velocity set back")
+        (_, normal), (slow_at, slow), (back_at, back) = _writes(emu, 1, 112)[:3]
+        torque_at = [i for i, v in _writes(emu, 1, 64) if v == 1][0]
+        assert normal == round(cfg.servos.profile_velocity_rpm / unit) and back == normal
+        assert slow == round(cfg.servos.approach_rpm / unit) < normal / 4  # a sixth of the speed ...
+        assert slow_at < torque_at < back_at  # ... while it came in, ...
+        states = [(i, p) for i, sid, _, p, _ in (e for k, e in emu.log if k == "reply")
+                  if sid == 1 and len(p) == 14 and i < back_at]  # the state reads (122..135) before
+        assert abs(int.from_bytes(states[-1][1][10:14], "little", signed=True) - 901) <= 1  # ... until it was in
+        # the others were inside their travel: they stay where they are, at their own speed
+        assert len(_writes(emu, 2, 112)) == 1 and len(_writes(emu, 3, 112)) == 1
+    assert _released(emu)
 
 
 def test_goals_outside_the_travel_are_never_sent(hwcfg, emu):

@@ -16,6 +16,12 @@ logged), so no goal leaves a motor's calibrated travel and no motor moves more t
 line of defence (in current-based position mode the servos' own position limits do not apply).
 After the motion settles the hardware error status is read; any error stops the run.
 
+The tag must move with the servos: from the first observation of a run until the tag has been
+seen to move by the tracker's ``motion_floor_mm`` (4 standard deviations of its measured noise,
+at least ``tracker.min_motion_mm``), the controls' motion is summed, and once it reaches
+``tracker.motion_check_units`` the run stops: the tag is stuck to the table or the palm, or the
+object is not held. (A frozen camera is caught before, by the tracker: identical frames.)
+
 Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
 context manager), SIGTERM and SIGHUP (``signals.Terminated``, exit 128 + signal, while the plant is open) and
 interpreter exit (atexit). Stop signals are handled by a flag (``selfid_cli.signals``): the first
@@ -71,6 +77,10 @@ class HardwarePlant(PlantBase):
         self._targets = np.zeros(2)
         self._last_state: dict = {}
         self._update_bounds()
+        self._first_z: np.ndarray | None = None  # the run's first POM, until the tag is seen to move
+        self._travel = 0.0   # the controls' motion since then, action units
+        self._moved = 0.0    # the farthest the tag has been from there, mm (image plane)
+        self._following = False
         try:
             self._guard.enter_context(signals.guard())  # stop signals by a flag while the plant is open
             self.bus.open()
@@ -79,7 +89,7 @@ class HardwarePlant(PlantBase):
             self.bus.configure({m.id: self._limits(m) for m in self.motors})
             present = {i: s[0] for i, s in self.bus.read_state().items()}
             self._adopt(present, keep_offsets=(sc.start == "present"))
-            self.bus.torque_on(self.goals_for(self._targets))
+            self._torque_on(present, self.goals_for(self._targets))
             self.source = source or open_source(cfg.camera)
             self.tracker = TagTracker(cfg.tracker, cfg.camera, self.source)
             self._start_grasp()
@@ -147,6 +157,46 @@ class HardwarePlant(PlantBase):
             hi[c] = min(1.0 / self._per_unit[m.id] - self._offset[m.id] for m in ms)
         self._lower, self._upper = lo, hi
 
+    # -- torque on ----------------------------------------------------------------------------
+    def _outside(self, present: dict[int, int]) -> dict[int, tuple[int, int, int]]:
+        """The motors further than a degree outside their calibrated travel: id -> (position, lo, hi)."""
+        table = self.bus.table
+        slack = table.ticks_per_rev / 360.0
+        out = {}
+        for m in self.motors:
+            lo, hi = self._limits(m)
+            if not lo - slack <= present[m.id] <= hi + slack:
+                out[m.id] = (present[m.id], lo, hi)
+        return out
+
+    def _torque_on(self, present: dict[int, int], goals: dict[int, int]) -> None:
+        """Torque on, every goal where its servo is -- except for a servo found outside its travel
+        (moved by hand with torque off, or a ``start: present`` grasp closed too far): its goal is
+        the travel's end, so it is warned about and brought there at ``approach_rpm`` before the
+        plant is handed over, not at the servo's full speed."""
+        sc = self.cfg.servos
+        far = self._outside(present)
+        for i, (pos, lo, hi) in far.items():
+            role = next(m.role for m in self.motors if m.id == i)
+            print(f"selfid: warning: servo {i} ({role}) is at {pos}, outside its calibrated travel {lo}..{hi}: "
+                  f"bringing it to {goals[i]} slowly ({sc.approach_rpm:g} rev/min)", file=sys.stderr)
+        if far:
+            self.bus.set_speed(list(far), sc.approach_rpm)
+        self.bus.torque_on(goals)
+        if not far:
+            return
+        ticks_per_s = sc.approach_rpm / 60.0 * self.bus.table.ticks_per_rev
+        longest = max(abs(pos - goals[i]) for i, (pos, _, _) in far.items())
+        self._settle(1.0 + 2.0 * longest / ticks_per_s)  # twice the time the move takes, and a second
+        self._check_errors()
+        slack = self.bus.table.ticks_per_rev / 360.0
+        for i in far:
+            now = self._last_state[i][0]
+            if abs(now - goals[i]) > slack:
+                raise PlantFault(f"servo {i} did not come back into its calibrated travel: at {now}, on its way to "
+                                 f"{goals[i]} (blocked? check the finger; torque released)")
+        self.bus.set_speed(list(far), sc.profile_velocity_rpm)
+
     # -- motion -------------------------------------------------------------------------------
     def _move_to(self, targets: np.ndarray, timeout: float) -> None:
         with self.bus.step():  # the step's transactions share one retry budget
@@ -156,6 +206,9 @@ class HardwarePlant(PlantBase):
         goals = self.goals_for(targets)
         self.bus.write_goals(goals, {m.id: self._limits(m) for m in self.motors})
         self._settle(timeout)
+        self._check_errors()
+
+    def _check_errors(self) -> None:
         errors = self.bus.hardware_errors()
         if errors:
             detail = "; ".join(f"servo {i}: {', '.join(e)}" for i, e in errors.items())
@@ -183,7 +236,27 @@ class HardwarePlant(PlantBase):
     # -- Plant interface ----------------------------------------------------------------------
     def observe(self) -> Observation:
         z = self.tracker.pom()
+        self._watch_motion(z)
         return Observation(z=z, z_true=None, targets=self._targets.copy())
+
+    def _watch_motion(self, z: np.ndarray) -> None:
+        """Stop a run whose tag does not move with the servos (see the module docstring)."""
+        if self._following:
+            return
+        if self._first_z is None:
+            self._first_z = z[:2].copy()
+            return
+        self._moved = max(self._moved, float(np.linalg.norm(z[:2] - self._first_z)))
+        floor = self.tracker.motion_floor_mm()
+        if self._moved >= floor:
+            self._following = True
+            return
+        check = self.cfg.tracker.motion_check_units
+        if check and self._travel >= check:
+            raise PlantFault(f"the tag does not move with the servos: the controls moved {self._travel:.1f} units and "
+                             f"the tag stayed within {self._moved:.3f} mm of where it was, less than the tracker's "
+                             f"noise allows ({floor:.3f} mm; tracker.min_motion_mm, motion_check_units) -- is the tag "
+                             "stuck to the table or the palm rather than the object? is the object held?")
 
     def execute(self, u: np.ndarray) -> Observation:
         if self._closed:
@@ -195,6 +268,7 @@ class HardwarePlant(PlantBase):
         new = np.clip(self._targets + step, self._lower, self._upper)
         applied = new - self._targets
         self._targets = new
+        self._travel += float(np.linalg.norm(applied))
         self._move_to(new, self.cfg.servos.settle_timeout_s)
         self._check_margin()
         obs = self.observe()  # fresh frames, taken after the motion settled

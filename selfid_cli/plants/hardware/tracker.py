@@ -4,15 +4,24 @@ No hand-eye calibration: the POM is where the camera sees the tag (Sec. VI of th
 tag's translation from pupil-apriltags' pose, averaged over a few fresh frames after each step.
 A frame without exactly one good detection of the POM tag (right id, hamming <= max,
 decision margin >= min) does not count; after ``max_retry_frames`` such frames the run stops
-with "tag lost" -- a control is never executed without a fresh observation.
+with "tag lost" -- a control is never executed without a fresh observation. ``frozen_frames``
+byte-identical frames in a row stop it with "camera feed frozen": a live camera's sensor noise
+makes every frame differ, so a repeated frame is a stalled driver or a dead feed, whose POM
+would never move. The frames of each observation also give the tracker's noise (their spread),
+from which ``motion_floor_mm`` says how far the tag must move to have moved at all.
 
-One detector per process (pupil-apriltags can crash at exit when several are destroyed, see
-shared/reference/NOTES.md): ``detector()`` creates it once and keeps it.
+One detector per process and settings (pupil-apriltags can crash at exit when several are
+destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
+detections on one detector take turns (the C detector is not reentrant: two threads sharing it
+would share its worker pool). The C library's own diagnostics ("more than one new minima found")
+are kept off the command's output around each observation and detection (quiet.py).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import threading
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -20,22 +29,34 @@ import numpy as np
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.camera import FrameSource
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig
+from selfid_cli.plants.hardware.quiet import c_output_silenced
 
 _DETECTORS: dict = {}
+_TURNS: dict = {}  # a lock per detector: one detection at a time on it
+_CREATING = threading.Lock()
+
+
+def _key(cfg: TrackerConfig) -> tuple:
+    return (cfg.family, cfg.threads, cfg.quad_decimate)
 
 
 def detector(cfg: TrackerConfig):
     """The process's detector for this family and settings (created once, never destroyed)."""
-    key = (cfg.family, cfg.threads, cfg.quad_decimate)
-    if key not in _DETECTORS:
-        try:
-            from pupil_apriltags import Detector
-        except ImportError:  # pragma: no cover - a dependency
-            from selfid_cli.errors import UserError
-            raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
-        _DETECTORS[key] = Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate,
-                                   refine_edges=1)
+    key = _key(cfg)
+    with _CREATING:
+        if key not in _DETECTORS:
+            _DETECTORS[key] = _create(cfg)
+            _TURNS[key] = threading.Lock()
     return _DETECTORS[key]
+
+
+def _create(cfg: TrackerConfig):
+    try:
+        from pupil_apriltags import Detector
+    except ImportError:  # pragma: no cover - a dependency
+        from selfid_cli.errors import UserError
+        raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
+    return Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate, refine_edges=1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +92,46 @@ class TagTracker:
             K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1.0]])
             self._maps = cv2.initUndistortRectifyMap(K, dist, None, K, (cam.width, cam.height), cv2.CV_16SC2)
         self.detector = detector(cfg)
+        self._turn = _TURNS[_key(cfg)]
+        self._last: tuple[np.ndarray, tuple[int, int] | None] | None = None  # the frame read before
+        self._repeats = 0  # frames in a row equal to it
+        self._variance = (0.0, 0)  # sum of the observations' frame-to-frame variances (image plane), count
+
+    def frame(self) -> tuple[np.ndarray, tuple[int, int] | None]:
+        """The next frame from the source (a region and its origin, or a full frame and None),
+        checked against the one before: ``frozen_frames`` identical ones in a row are a fault."""
+        if isinstance(self.source, RegionSource):
+            frame, origin = self.source.read_region()
+        else:
+            frame, origin = self.source.read(), None
+        n = self.cfg.frozen_frames
+        if n:
+            last = self._last
+            same = (last is not None and last[1] == origin and last[0].shape == frame.shape
+                    and np.array_equal(last[0], frame))
+            self._repeats = self._repeats + 1 if same else 1
+            self._last = (frame.copy(), origin)  # a copy: a source may reuse its buffer
+            if self._repeats >= n:
+                raise PlantFault(f"camera feed frozen: {self._repeats} identical frames in a row from "
+                                 f"{getattr(self.source, 'description', 'the camera')} (a live camera's noise makes "
+                                 "every frame differ: check its cable and driver, and that no other program holds it)")
+        return frame, origin
+
+    def noise_mm(self) -> float | None:
+        """The tracker's noise: the standard deviation of one frame's POM about its observation's
+        mean, in the image plane (one axis, mm), pooled over the observations so far (None: no
+        observation of two frames yet)."""
+        total, n = self._variance
+        return math.sqrt(total / n) if n else None
+
+    def motion_floor_mm(self) -> float:
+        """The least distance between two observations that is not the tracker's noise: 4
+        standard deviations of their difference (a still tag exceeds it once in 3,000 pairs), and
+        at least ``min_motion_mm``."""
+        noise = self.noise_mm()
+        if noise is None:
+            return self.cfg.min_motion_mm
+        return max(self.cfg.min_motion_mm, 4.0 * noise * math.sqrt(2.0 / self.cfg.frames_per_observation))
 
     def sight(self, frame: np.ndarray, origin: tuple[int, int] | None = None) -> TagSighting | None:
         """The POM tag in one frame, or None if it is absent or ambiguous.
@@ -89,9 +150,11 @@ class TagTracker:
             frame = cv2.remap(frame, self._maps[0], self._maps[1], cv2.INTER_LINEAR)
         # pupil-apriltags puts pixel centres at +0.5 from OpenCV's (NOTES.md): give it the
         # principal point in its convention, and report the centre in OpenCV's
-        dets = self.detector.detect(np.ascontiguousarray(frame, dtype=np.uint8), estimate_tag_pose=True,
-                                    camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5, self.cam.cy - y0 + 0.5),
-                                    tag_size=self.cfg.tag_size_mm / 1000.0)
+        image = np.ascontiguousarray(frame, dtype=np.uint8)
+        with self._turn, c_output_silenced():
+            dets = self.detector.detect(image, estimate_tag_pose=True, tag_size=self.cfg.tag_size_mm / 1000.0,
+                                        camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5,
+                                                       self.cam.cy - y0 + 0.5))
         mine = [d for d in dets if d.tag_id == self.cfg.tag_id and d.hamming <= self.cfg.max_hamming
                 and d.decision_margin >= self.cfg.min_decision_margin]
         if len(mine) != 1:
@@ -109,16 +172,16 @@ class TagTracker:
         fresh = getattr(self.source, "fresh", None)
         if fresh is not None:
             fresh()
-        while len(got) < self.cfg.frames_per_observation:
-            if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
-                raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
-                                 f"{tried} frames from {self.source.description}")
-            tried += 1
-            if isinstance(self.source, RegionSource):
-                crop, origin = self.source.read_region()
-                s = self.sight(crop, origin)
-            else:
-                s = self.sight(self.source.read())
-            if s is not None:
-                got.append(s.position_mm)
+        with c_output_silenced():  # once for the observation's frames (each sight's is then nested: cheap)
+            while len(got) < self.cfg.frames_per_observation:
+                if tried >= self.cfg.max_retry_frames + self.cfg.frames_per_observation:
+                    raise PlantFault(f"tag lost: tag {self.cfg.tag_id} ({self.cfg.family}) seen in {len(got)} of "
+                                     f"{tried} frames from {self.source.description}")
+                tried += 1
+                s = self.sight(*self.frame())
+                if s is not None:
+                    got.append(s.position_mm)
+        if len(got) >= 2:
+            total, n = self._variance
+            self._variance = (total + float(np.var(np.asarray(got)[:, :2], axis=0, ddof=1).mean()), n + 1)
         return np.mean(got, axis=0)
