@@ -215,8 +215,8 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     kp_steps = [ref_idx.count(e["data"]["index"]) for e in reach_events]
     summary = data.get("summary", [])
     # a sweep's condition (e.g. a plant profile) sets runs apart as a variant does
-    # and so does a baseline controller: default+broyden@hardware
-    variant = info.variant if info.controller == "mpc" else f"{info.variant}+{info.controller}"
+    # and so does a baseline controller: default+broyden@hardware (a variant named after it: broyden@hardware)
+    variant = info.variant if info.controller in ("mpc", info.variant) else f"{info.variant}+{info.controller}"
     variant = f"{variant}@{info.condition}" if info.condition else variant
     first_ns = scan.messages[0][1] if scan.messages else 0
     return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
