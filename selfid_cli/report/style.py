@@ -61,11 +61,12 @@ def count_labels(ax, positions, counts, color="0.3", prefix="n=", row: int = 0) 
                 color=color, clip_on=False)
 
 
-def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None, counts: bool = True) -> None:
-    """One box per group at its position, with its n above; an empty group keeps its place,
-    drawn as nothing but its n=0."""
+def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None, counts: bool = True,
+          row: int = 0) -> None:
+    """One box per group at its position, with its n above (``row``: see count_labels); an empty
+    group keeps its place, drawn as nothing but its n=0."""
     if counts:
-        count_labels(ax, positions, [len(g) for g in groups], color=color)
+        count_labels(ax, positions, [len(g) for g in groups], color=color, row=row)
     if not any(len(g) for g in groups):
         return
     data = [g if len(g) else [np.nan] for g in groups]

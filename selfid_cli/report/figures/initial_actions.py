@@ -54,11 +54,11 @@ def fig_initial(runs: list[Run], out: Path) -> InitialActionsFigure:
     off = np.linspace(-0.2, 0.2, len(variants)) if len(variants) > 1 else [0.0]
     x = np.arange(len(levels))
     width = 0.3 / len(variants) * 2
-    for v, dx in zip(variants, off):
+    for i, (v, dx) in enumerate(zip(variants, off)):
         s = series[v]
-        boxes(a1, s.errors, x + dx, colors[v], width=width, label=f"{v} (sim), finished")
+        boxes(a1, s.errors, x + dx, colors[v], width=width, label=f"{v} (sim), finished", row=i)
         a1.plot(x + dx, s.error_means, "o--", color=colors[v], ms=3)
-        boxes(a2, s.adapt, x + dx, colors[v], width=width, label=f"{v} (sim), finished")
+        boxes(a2, s.adapt, x + dx, colors[v], width=width, label=f"{v} (sim), finished", row=i)
         unfinished_marks(a2, s.adapt_unfinished, x + dx + width * 0.6, colors[v],
                          label=f"{v}: not finished" if any(s.adapt_unfinished) else None)
     a1.plot(x, [PAPER_ERROR.get(n, np.nan) for n in levels], "s:", color="black", ms=3, label="paper (hardware), mean")
@@ -69,6 +69,7 @@ def fig_initial(runs: list[Run], out: Path) -> InitialActionsFigure:
         ax.set_xlabel("# of initial actions")
         ax.set_ylabel(yl)
         ax.legend(loc="best", frameon=False)
-    a1.set_title("Error, Eq. 7 (finished traces)", pad=10)
-    a2.set_title("Adapting actions (boxes: finished)", pad=10)
+    pad = 10 + 8 * (len(variants) - 1)  # above the stacked count labels
+    a1.set_title("Error, Eq. 7 (finished traces)", pad=pad)
+    a2.set_title("Adapting actions (boxes: finished)", pad=pad)
     return InitialActionsFigure(save(panels.fig, out, "initial_actions"), levels, series)
