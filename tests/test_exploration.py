@@ -31,3 +31,16 @@ def test_eq5_is_the_midpoint_of_the_sparsest_and_its_neighbour():
     u_s, p, p2 = density_control(U, dZ)
     assert (p, p2) == (3, 4)
     assert u_s == pytest.approx([0.35, 0.35])
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+def test_spread_controls_sum_to_zero_span_the_plane_and_never_repeat(n):
+    from selfid_cli.core.exploration import spread_controls
+    for seed in range(20):
+        U = spread_controls(np.random.default_rng(seed), n, 2.0, 2)
+        assert U.shape == (n, 2) and np.all(np.abs(U) <= 2.0 + 1e-12)
+        assert np.allclose(U.sum(axis=0), 0.0, atol=1e-12)  # the tendons end where they started
+        assert np.min(np.linalg.norm(U, axis=1)) >= 1.0 - 1e-12  # each at least l / 2
+        if n >= 3:
+            assert np.linalg.matrix_rank(U, tol=1e-6) == 2
+        assert all(not np.allclose(U[i], U[i + 1]) for i in range(n - 1))

@@ -59,12 +59,22 @@ def density_control(U: np.ndarray, dZ: np.ndarray) -> tuple[np.ndarray, int, int
 
 
 def spread_controls(rng: np.random.Generator, n: int, l: float, C: int) -> np.ndarray:
-    """n controls in mirrored pairs (u, -u) whose directions are evenly spread over the half
-    circle (C = 2: pair k at angle phase + k * 180 / ceil(n / 2) degrees, the phase random), each of a
-    random length in [l / 2, l] and within [-l, l]^C: even 4 actions span the control plane,
-    which i.i.d. draws often do not (two nearly parallel pairs). Other C: random directions. (n, C)."""
+    """n controls that sum to zero and span the control space, within [-l, l]^C. (n, C).
+
+    Even n: mirrored pairs (u, -u) whose directions are evenly spread over the half circle (C = 2:
+    pair k at angle phase + k * 180 / (n / 2) degrees, the phase random), each pair of a random
+    length in [l / 2, l]: even 4 actions span the control plane, which i.i.d. draws often do not
+    (two nearly parallel pairs). Odd n (C = 2; e.g. the b = 3 adapting actions of an update): n
+    directions evenly spread over the whole circle, one random length in [l / 2, l] -- mirrored
+    pairs would leave one action unpaired, and update after update those would random-walk the
+    tendons. Other C: random directions in mirrored pairs (odd n: the last one unpaired)."""
     if n < 0:
         raise ValueError("n must be >= 0")
+    if C == 2 and n % 2 == 1 and n >= 3:
+        ang = rng.uniform(0.0, 2 * np.pi) + 2 * np.pi * np.arange(n) / n
+        r = rng.uniform(0.5 * l, l)
+        out = r * np.c_[np.cos(ang), np.sin(ang)]  # a unit vector's largest component is <= 1: in the box
+        return out - out.mean(axis=0)  # exactly zero-sum (rounding)
     pairs = (n + 1) // 2
     if C == 2:
         ang = rng.uniform(0.0, np.pi) + np.pi * np.arange(pairs) / max(pairs, 1)
