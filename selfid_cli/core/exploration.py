@@ -71,10 +71,10 @@ def spread_controls(rng: np.random.Generator, n: int, l: float, C: int) -> np.nd
     if n < 0:
         raise ValueError("n must be >= 0")
     if C == 2 and n % 2 == 1 and n >= 3:
-        ang = rng.uniform(0.0, 2 * np.pi) + 2 * np.pi * np.arange(n) / n
-        r = rng.uniform(0.5 * l, l)
-        out = r * np.c_[np.cos(ang), np.sin(ang)]  # a unit vector's largest component is <= 1: in the box
-        return out - out.mean(axis=0)  # exactly zero-sum (rounding)
+        turn = rng.uniform(0.0, 2 * np.pi) + 2 * np.pi * np.arange(n) / n
+        length = rng.uniform(0.5 * l, l)
+        ring = length * np.c_[np.cos(turn), np.sin(turn)]  # a unit vector's largest component is <= 1: in the box
+        return ring - ring.mean(axis=0)  # exactly zero-sum (rounding)
     pairs = (n + 1) // 2
     if C == 2:
         ang = rng.uniform(0.0, np.pi) + np.pi * np.arange(pairs) / max(pairs, 1)
