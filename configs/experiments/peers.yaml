@@ -21,8 +21,12 @@ conditions:
   hw-jacobian: {sim: {profile: hardware}, algorithm: {controller: {kind: jacobian}}}
   hw-online-forget: {sim: {profile: hardware}, algorithm: {learning: {online: true, forget: true}}}
   hw-uncertainty: {sim: {profile: hardware}, algorithm: {mpc: {uncertainty_weight: 1.0}, learning: {online: false}}}
+  ideal-online-forget: {algorithm: {learning: {online: true, forget: true}}}
+  ideal-uncertainty: {algorithm: {mpc: {uncertainty_weight: 1.0}, learning: {online: false}}}
+  ideal-offline: {algorithm: {learning: {online: false}}}
 grid:
-  condition: [hw, hw-offline, hw-broyden, hw-jacobian, ideal, ideal-broyden, ideal-jacobian, hw-online-forget, hw-uncertainty]
+  condition: [hw, hw-offline, hw-broyden, hw-jacobian, ideal, ideal-broyden, ideal-jacobian, hw-online-forget, hw-uncertainty,
+              ideal-offline, ideal-online-forget, ideal-uncertainty]
   variant: [default, paper]
   object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
   trajectory: [square, spiral]
