@@ -16,6 +16,7 @@ from selfid_cli.report.figures.initial_actions import fig_initial
 from selfid_cli.report.figures.overlays import fig_overlays
 from selfid_cli.report.figures.sigma import fig_sigma
 from selfid_cli.report.figures.transfer import fig_transfer
+from selfid_cli.report.figures.variants import fig_variants
 from selfid_cli.report.tables import run_row
 
 
@@ -226,3 +227,17 @@ def test_bad_experiment_file_one_line_exit_2(tmp_path, cli, body, needle):
 def test_report_of_nothing_is_a_clear_error(tmp_path, cli):
     code, _, err = cli("report", str(tmp_path), "--out", str(tmp_path / "r"))
     assert code == 2 and "no MCAP logs" in err
+
+
+def test_variants_figure_draws_each_labels_finished_errors_and_completion(varied, tmp_path):
+    assert fig_variants(varied, tmp_path).paths == []  # two levels of initial actions: Fig. 9's job
+    traces = [r for r in varied if r.command == "trace"]
+    stopped = next(r for r in traces if not r.finished)  # one level holding a trace that did not finish
+    one = [r for r in traces if r.model_initial == stopped.model_initial and r.sigma == stopped.sigma]
+    fig = fig_variants(one, tmp_path)
+    assert fig.labels == ["default", "paper"] and [p.name for p in fig.paths] == ["variants.png", "variants.pdf"]
+    for label, errors, finished, runs in zip(fig.labels, fig.errors, fig.finished, fig.runs):
+        mine = [r for r in one if r.variant == label]
+        assert runs == len(mine) and finished == sum(r.finished for r in mine)
+        assert sorted(errors) == sorted(r.error_mean() for r in mine if r.finished)
+    assert fig.finished[1] < fig.runs[1] and len(fig.errors[1]) == fig.finished[1]  # unfinished: not in the box

@@ -14,6 +14,7 @@ from selfid_cli.report.figures.initial_actions import fig_initial
 from selfid_cli.report.figures.overlays import fig_overlays
 from selfid_cli.report.figures.sigma import fig_sigma
 from selfid_cli.report.figures.transfer import fig_transfer
+from selfid_cli.report.figures.variants import fig_variants
 from selfid_cli.report.runs import Run
 
 
@@ -22,4 +23,4 @@ class Drawn(Protocol):
 
 
 FIGURES: list[Callable[[list[Run], Path], Drawn]] = [fig_overlays, fig_initial, fig_sigma, fig_transfer,
-                                                              fig_disturbance]
+                                                              fig_disturbance, fig_variants]
