@@ -338,13 +338,17 @@ def test_an_injected_servo_error_ends_explore_and_releases_torque(tmp_path, emu,
     assert _released(emu)
 
 
-def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, cli):
-    cam = SyntheticCamera(emu)
+def _check_with_jog(tmp_path, emu, monkeypatch, cli, cam):
+    """`hardware check --jog` against the emulator, the camera ``cam``: (code, out, err, config)."""
     monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
     monkeypatch.setattr("selfid_cli.plants.hardware.check.open_source", lambda cfg: cam)
     hw = tmp_path / "hw.yaml"
     hw.write_text(hw_yaml(emu.port))
-    code, out, err = cli("hardware", "check", "--config", hw, "--jog", "--frames", "5")
+    return (*cli("hardware", "check", "--config", hw, "--jog", "--frames", "5"), hw)
+
+
+def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, cli):
+    code, out, err, hw = _check_with_jog(tmp_path, emu, monkeypatch, cli, SyntheticCamera(emu))
     assert code == 0, out + err
     assert "id   3 thumb         XM430-W210" in out and "tag 0 (tag36h11) in 5 of 5 frames" in out
     assert "control 0 (fingers) +3: POM moved" in out and "torque released" in out
@@ -360,12 +364,7 @@ STILL = {"frozen": "camera feed frozen: 3 identical frames in a row", "stuck": "
 
 @pytest.mark.parametrize("still", ["frozen", "stuck"])
 def test_hardware_check_jog_fails_when_the_tag_does_not_move(tmp_path, emu, monkeypatch, cli, still):
-    cam = SyntheticCamera(emu, **{still: True})
-    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
-    monkeypatch.setattr("selfid_cli.plants.hardware.check.open_source", lambda cfg: cam)
-    hw = tmp_path / "hw.yaml"
-    hw.write_text(hw_yaml(emu.port))
-    code, out, err = cli("hardware", "check", "--config", hw, "--jog", "--frames", "5")
+    code, out, err, _ = _check_with_jog(tmp_path, emu, monkeypatch, cli, SyntheticCamera(emu, **{still: True}))
     assert code == 1, out + err
     problems = [x for x in out.splitlines() if "problem" in x]
     assert len(problems) == 1 and STILL[still] in problems[0], out
