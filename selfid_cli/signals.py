@@ -166,10 +166,12 @@ def _late(signum: int, frame: Any) -> None:
 
 def exit_on_late_signal() -> None:
     """For the rest of the process (the CLI's entry point, after its guard): a stop signal ends it
-    with 128 + the signal and one line. Signals ignored after a stop stay ignored."""
+    with 128 + the signal and one line -- every stop signal, as the guard handled them, even one
+    the process inherited ignored (nohup). After a stop the rest of the burst stays ignored."""
+    if _S.first is not None:
+        return
     for sig in STOP_SIGNALS:
-        if signal.getsignal(sig) != signal.SIG_IGN:
-            signal.signal(sig, _late)
+        signal.signal(sig, _late)
 
 
 def install() -> None:
