@@ -12,7 +12,7 @@ for each shipped object.
 Each sweep runs as its own process (`python -m selfid_cli sweep FILE -q`, the experiment's 2
 jobs) in a fresh output folder, from the checkout it measures (its folder first on PYTHONPATH);
 `SELFID_GRASP_CACHE=0` turns the memo off (plants/sim/grasp.py; the --before code may not read
-it). The tables (summary.csv, summary.md, and runs.csv without the log paths) are made from each
+it). The tables (summary.csv, summary.md, and runs.csv without the log paths and fit times) are made from each
 output's logs by this checkout's report code and compared byte for byte. Timings on a shared
 machine are noisy: run it on an idle one for figures to quote.
 """
@@ -88,6 +88,7 @@ def tables(out: Path) -> dict[str, str]:
     rows = list(csv.DictReader(io.StringIO((rep / "runs.csv").read_text())))
     for r in rows:
         r["log"] = str(Path(r["log"]).resolve().relative_to(out.resolve()))
+        r.pop("fit_seconds", None)  # a timing: differs from run to run
     rows.sort(key=lambda r: r["log"])
     return {"summary.csv": (rep / "summary.csv").read_text(), "summary.md": (rep / "summary.md").read_text(),
             "runs.csv": json.dumps(rows)}
@@ -169,8 +170,10 @@ def main() -> None:
             ref = tables(outs["memo on"])
             for c, out in outs.items():
                 if c != "memo on":
-                    same = tables(out) == ref
-                    print(f"  tables of '{c}' and 'memo on': {'identical' if same else 'DIFFERENT'}")
+                    got = tables(out)
+                    differ = [k for k in ref if got.get(k) != ref[k]]
+                    print(f"  tables of '{c}' and 'memo on': "
+                          + ("identical" if not differ else f"DIFFERENT ({', '.join(differ)})"))
     finally:
         if args.keep:
             print(f"outputs kept in {tmp}")
