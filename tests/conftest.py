@@ -50,3 +50,17 @@ def toy():
     registry.register(toybackend.TOY)
     yield toybackend.TOY
     registry.unregister("toy")
+
+
+@pytest.fixture
+def emu(monkeypatch):
+    """The byte-level Protocol 2.0 servo emulator behind the real dynamixel-sdk (tests/hwfakes.py)."""
+    import hwfakes
+    yield from hwfakes.emulator(monkeypatch)
+
+
+@pytest.fixture
+def hwcfg(tmp_path, emu):
+    """A hardware config file for the emulator's hand."""
+    import hwfakes
+    return hwfakes.config_for(tmp_path, emu)

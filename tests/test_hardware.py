@@ -8,7 +8,6 @@ No fixed sleeps: the emulator runs in its own process, so a test waits for the s
 import dataclasses
 import struct
 
-import hwfakes
 import numpy as np
 import pytest
 from hwfakes import SyntheticCamera, hw_yaml
@@ -24,16 +23,6 @@ from selfid_cli.plants.hardware.plant import HardwarePlant
 from selfid_cli.plants.hardware.tracker import TagTracker
 
 dxl = pytest.importorskip("dynamixel_sdk")
-
-
-@pytest.fixture
-def emu(monkeypatch):
-    yield from hwfakes.emulator(monkeypatch)
-
-
-@pytest.fixture
-def hwcfg(tmp_path, emu):
-    return hwfakes.config_for(tmp_path, emu)
 
 
 def _sdk(port, baud=57600):

@@ -20,16 +20,6 @@ from selfid_cli.plants.hardware.emulator.faults import FaultPlan, FaultRule
 dxl = pytest.importorskip("dynamixel_sdk")
 
 
-@pytest.fixture
-def emu(monkeypatch):
-    yield from hwfakes.emulator(monkeypatch)
-
-
-@pytest.fixture
-def hwcfg(tmp_path, emu):
-    return hwfakes.config_for(tmp_path, emu)
-
-
 def _sdk(port):
     p = dxl.PortHandler(port)
     assert p.openPort() and p.setBaudRate(57600)
