@@ -73,7 +73,11 @@ def one(work: Path, command: str, sig: int, rnd: random.Random, k: int) -> tuple
     with open(log, "rb") as f:
         finished_log = make_reader(f).get_summary() is not None
     data = read_log(log)
-    logged = sum(1 for c in data.get("control", []) if c["phase"] in ("explore", "adapt"))
+    observed = {o["t"] for o in data.get("observation", [])}
+    # the actions that join the dataset: exploratory and adapting ones, and (online learning, the
+    # default's) MPC steps -- each with the observation after it
+    logged = sum(1 for c in data.get("control", [])
+                 if c["phase"] in ("explore", "adapt", "mpc") and c["t"] + 1 in observed)
     before = 20 if command == "trace" else 0
     saved = len(sess.load_dataset() or []) if sess.manifest["artifacts"].get("dataset.joblib") else 0
     ok = (busy and proc.returncode == 128 + sig and run["status"] == "interrupted" and finished_log
