@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from selfid_cli.config import VARIANTS
+from selfid_cli.core.gpfit import kernel_object
 from selfid_cli.core.model import Dataset, GPMap, ManipulationModel
 from selfid_cli.core.mpc import mpc_step
 from selfid_cli.core.online import LearningParams, OnlineLearner
@@ -57,41 +58,66 @@ def sklearn_gap(g: GPMap, X: np.ndarray, Y: np.ndarray, Xq: np.ndarray) -> float
     from sklearn.gaussian_process import GaussianProcessRegressor
     Xs = (X - g.x_mean_) / g.x_scale_
     R = g._mean_and_residual(Xs, Y)
-    ref = GaussianProcessRegressor(kernel=g.gp_.kernel_, normalize_y=True, optimizer=None).fit(Xs, R)
+    kernel = kernel_object(g.amp_, 1.0 / g.inv_ls_, g.noise_, g.params)
+    ref = GaussianProcessRegressor(kernel=kernel, normalize_y=True, optimizer=None).fit(Xs, R)
     Xqs = (Xq - g.x_mean_) / g.x_scale_
     want = ref.predict(Xqs).reshape(len(Xq), -1) + np.hstack([Xqs, np.ones((len(Xq), 1))]) @ g.B_
     got = g.predict(Xq)
     return float(np.max(np.abs(got - want)) / np.max(np.abs(want)))
 
 
-def fits(sizes: list[int], fit_up_to: int) -> None:
+def same(a: ManipulationModel, b: ManipulationModel) -> bool:
+    return all(x.amp_ == y.amp_ and x.noise_ == y.noise_ and np.array_equal(x.inv_ls_, y.inv_ls_)
+               and np.array_equal(x.alpha_, y.alpha_) and np.array_equal(x.L_, y.L_)
+               for x, y in ((a.forward_, b.forward_), (a.inverse_, b.inverse_)))
+
+
+def fits(sizes: list[int], fit_up_to: int, sklearn_up_to: int) -> None:
     params = VARIANTS["default"].model
-    ManipulationModel(params).fit(data(20), np.random.default_rng(0))  # imports and first-call costs, untimed
-    print("dataset  full fit (ms)  warm re-fit (ms)  condition (ms)  extend by 1: p50 / p99 (ms)  mean vs sklearn (rel.)")
+    ref_params = dataclasses.replace(params, fitter="sklearn")
+    for p in (params, ref_params):  # imports and first-call costs, untimed
+        ManipulationModel(p).fit(data(20), np.random.default_rng(0))
+    print("Both GP maps, one BLAS thread. Full fit: the marginal likelihood maximised from the default start and 3\n"
+          "random restarts, by scikit-learn (the code before) and by selfid (core/gpfit.py), same data and seed;\n"
+          "'same': identical hyperparameters, factor and weights. Extend: one point more, fixed hyperparameters.\n")
+    print("dataset  sklearn fit (ms)  selfid fit (ms)  ratio  same  warm re-fit (ms)  condition (ms)"
+          "  extend by 1: p50 / p99 (ms)  mean vs sklearn (rel.)")
     for n in sizes:
         d = data(n + 1)
         base = Dataset(d.U[:n], d.dZ[:n], d.phase[:n])
-        rng = np.random.default_rng(1)
+        ref_ms = None
+        if n <= sklearn_up_to:
+            t0 = time.perf_counter()
+            ref = ManipulationModel(ref_params).fit(base, np.random.default_rng(1))
+            ref_ms = (time.perf_counter() - t0) * 1e3
         t0 = time.perf_counter()
-        m = ManipulationModel(params).fit(base if n <= fit_up_to else data(min(n, fit_up_to)), rng)
+        m = ManipulationModel(params).fit(base if n <= fit_up_to else data(min(n, fit_up_to)), np.random.default_rng(1))
         full = (time.perf_counter() - t0) * 1e3 if n <= fit_up_to else None
         if n > fit_up_to:  # hyperparameters from a smaller fit, then the posterior on all n points
             m.condition(base)
+        identical = "yes" if ref_ms is not None and full is not None and same(m, ref) else "no" if ref_ms is not None and full is not None else "-"
         warm_params = dataclasses.replace(params, restarts=0)
         warm = None
         if n <= fit_up_to:
             t0 = time.perf_counter()
-            ManipulationModel(warm_params).fit(base, rng, warm=m)
+            ManipulationModel(warm_params).fit(base, np.random.default_rng(1), warm=m)
             warm = (time.perf_counter() - t0) * 1e3
         cond = np.median(timed(lambda m=m, base=base: m.condition(base), 5))
+        # steady state: point after point (the first extension after a recompute also packs the
+        # factor, O(n^2) once: untimed), n + 1 .. n + 20 points
+        d = data(n + 21)
+        m.condition(Dataset(d.U[:n], d.dZ[:n], d.phase[:n]))
+        m.condition(Dataset(d.U[:n + 1], d.dZ[:n + 1], d.phase[:n + 1]), appended=1)
         t_ext = []
-        for _ in range(20):
-            m.condition(base)  # back to n points (untimed: the extension alone is timed)
+        for k in range(n + 2, n + 22):
+            more = Dataset(d.U[:k], d.dZ[:k], d.phase[:k])
             t0 = time.perf_counter()
-            m.condition(d, appended=1)
+            m.condition(more, appended=1)
             t_ext.append((time.perf_counter() - t0) * 1e3)
         gap = sklearn_gap(m.forward_, d.U, d.dZ[:, :2], np.random.default_rng(2).uniform(-2, 2, (200, 2)))
-        print(f"{n:7d}  {'-' if full is None else f'{full:13.1f}':>13}  {'-' if warm is None else f'{warm:16.1f}':>16}"
+        fmt = lambda v, w: "-".rjust(w) if v is None else f"{v:{w}.1f}"  # noqa: E731
+        ratio = f"{ref_ms / full:5.1f}x" if ref_ms is not None and full is not None else "    -"
+        print(f"{n:7d}  {fmt(ref_ms, 16)}  {fmt(full, 15)}  {ratio}  {identical:>4}  {fmt(warm, 16)}"
               f"  {cond:14.2f}  {np.percentile(t_ext, 50):12.3f} / {np.percentile(t_ext, 99):.3f}  {gap:21.1e}")
 
 
@@ -130,11 +156,13 @@ def online_steps(steps: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="20,50,200,1000")
-    ap.add_argument("--fit-up-to", type=int, default=200, help="full fits above this size take minutes: skipped")
+    ap.add_argument("--fit-up-to", type=int, default=1000, help="selfid's full fits above this size: skipped")
+    ap.add_argument("--sklearn-up-to", type=int, default=200,
+                    help="scikit-learn's full fits above this size (about a minute at 1000): skipped")
     ap.add_argument("--steps", type=int, default=230)
     args = ap.parse_args()
     with one_thread():
-        fits([int(s) for s in args.sizes.split(",")], args.fit_up_to)
+        fits([int(s) for s in args.sizes.split(",")], args.fit_up_to, args.sklearn_up_to)
         online_steps(args.steps)
 
 

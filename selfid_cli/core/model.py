@@ -1,6 +1,6 @@
 """The local manipulation models Gamma: u -> dz and Gamma^-1: dz -> u (Sec. III, IV-A).
 
-Both are Gaussian-process regressors (scikit-learn) fitted on the same dataset D with domain
+Both are Gaussian-process regressors, scikit-learn's model, fitted on the same dataset D with domain
 and codomain swapped. Kernel, for each map::
 
     ConstantKernel * RBF(anisotropic) + WhiteKernel      on standardized inputs and targets
@@ -23,21 +23,25 @@ residual, so the model extrapolates linearly outside the data instead of falling
 mean (a near-zero control for Gamma^-1). ``mean="constant"`` is the paper's plain GPR.
 
 ``predict`` is a fast posterior-mean path: cached weights, the kernel evaluated with numpy on the
-fitted hyperparameters; it equals scikit-learn's ``predict`` to rounding (tested). scikit-learn
-does the fitting and is imported only then: a saved model holds the fast path's arrays and not
-the scikit-learn regressor, so tracing with a saved model needs numpy alone.
+fitted hyperparameters; it equals scikit-learn's ``predict`` to rounding (tested). The fit is
+scikit-learn's GaussianProcessRegressor computed without its object machinery (core/gpfit.py: the
+same hyperparameters, factor and weights bit for bit, about 10x faster at 20 points), so no
+command imports scikit-learn unless ``model.fitter: sklearn`` asks for it; a saved model holds
+the fast path's arrays and not a regressor, so tracing with a saved model needs numpy alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from collections.abc import Callable
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from selfid_cli.core.params import ParamError, param, params
+
+if TYPE_CHECKING:
+    from selfid_cli.core.bordered import BorderedSolve
 
 
 @params
@@ -46,6 +50,8 @@ class ModelParams:
 
     mean: Literal["constant", "affine"] = param(
         default="affine", help="GP prior mean: 'constant' (paper: plain GPR) or 'affine' (GP on the residual of a least-squares affine fit)")
+    fitter: Literal["selfid", "sklearn"] = param(
+        default="selfid", help="who fits the hyperparameters: 'selfid' (core/gpfit.py) or 'sklearn' (GaussianProcessRegressor; same numbers, slower)")
     restarts: int = param(default=3, help="optimizer restarts of the GP marginal likelihood", ge=0)
     pom_dims: Literal[2, 3] = param(
         default=2, help="POM coordinates modelled: 2 (x, y: the plane the object moves in) or 3 (x, y, z as in the paper's R^3)")
@@ -104,7 +110,7 @@ class GPMap:
     """A GP regression map R^n_in -> R^n_out with an optional affine prior mean.
 
     Learned state (set by ``fit``): ``x_mean_``, ``x_scale_``, ``B_`` (affine coefficients,
-    (n_in + 1, n_out), zeros for a constant mean), ``gp_`` (the fitted scikit-learn GPR) and the
+    (n_in + 1, n_out), zeros for a constant mean), ``gp_`` (scikit-learn's GPR, with ``fitter: sklearn``) and the
     cached fast-path weights ``alpha_``, ``Xs_train_``, ``inv_ls_``, ``amp_``, ``y_mean_``, ``y_std_``.
     """
 
@@ -112,6 +118,8 @@ class GPMap:
     inv_ls_: np.ndarray
     noise_: float
     _Kinv: np.ndarray | None
+    _L: np.ndarray | None = None  # class defaults: a model saved in format 2 has neither
+    _bordered: BorderedSolve | None = None
 
     def __init__(self, params: ModelParams):
         self.params = params
@@ -130,7 +138,8 @@ class GPMap:
         return Y - A @ self.B_
 
     def fit(self, X: np.ndarray, Y: np.ndarray, random_state: int, warm: GPMap | None = None) -> GPMap:
-        """Fit the hyperparameters (marginal likelihood, scikit-learn) and the posterior.
+        """Fit the hyperparameters (marginal likelihood) and the posterior (``params.fitter``:
+        ``selfid``'s own fit, core/gpfit.py, or scikit-learn's; the same numbers).
 
         ``warm``: start the optimizer from that map's hyperparameters (with ``params.restarts``
         further random starts as usual)."""
@@ -142,28 +151,26 @@ class GPMap:
         self.x_scale_ = np.where(scale > 1e-12, scale, 1.0)
         Xs = (X - self.x_mean_) / self.x_scale_
         R = self._mean_and_residual(Xs, Y)
-        from sklearn.exceptions import ConvergenceWarning
-        from sklearn.gaussian_process import GaussianProcessRegressor
-        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
         amp, ls, noise = (1.0, np.ones(n_in), 1e-2) if warm is None else \
             (warm.amp_, 1.0 / warm.inv_ls_, float(np.clip(warm.noise_, *self.params.noise_bounds)))
         ls = np.clip(ls, *self.params.length_scale_bounds)
-        kernel = (ConstantKernel(amp, (1e-3, 1e3))
-                  * RBF(length_scale=ls, length_scale_bounds=self.params.length_scale_bounds)
-                  + WhiteKernel(noise, noise_level_bounds=self.params.noise_bounds))
-        gp = GaussianProcessRegressor(kernel=kernel, normalize_y=True,
-                                      n_restarts_optimizer=self.params.restarts, random_state=random_state)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            gp.fit(Xs, R)
-        self.gp_ = gp
-        k = gp.kernel_
-        self.amp_ = float(k.k1.k1.constant_value)
-        self.inv_ls_ = 1.0 / np.atleast_1d(np.asarray(k.k1.k2.length_scale, dtype=float))
-        self.noise_ = float(k.k2.noise_level)
-        self._set_cholesky(np.asarray(gp.L_, dtype=float))
-        self._set_posterior(Xs, np.asarray(gp.alpha_).reshape(n, -1), np.atleast_1d(gp._y_train_mean),
-                            np.atleast_1d(gp._y_train_std))
+        if self.params.fitter == "sklearn":
+            from selfid_cli.core.gpfit import fit_sklearn
+            fit, self.gp_ = fit_sklearn(Xs, R, amp=amp, length_scale=ls, noise=noise, params=self.params,
+                                        random_state=random_state)
+        else:
+            from selfid_cli.core.gpfit import fit_rbf_gp
+            fit = fit_rbf_gp(Xs, R, amp=amp, length_scale=ls, noise=noise,
+                             length_scale_bounds=self.params.length_scale_bounds,
+                             noise_bounds=self.params.noise_bounds, restarts=self.params.restarts,
+                             random_state=random_state)
+        self._fit_Xs, self._fit_R = Xs, R  # for predict_sklearn's reference regressor; not saved
+        self.amp_ = fit.amp
+        self.inv_ls_ = 1.0 / np.atleast_1d(np.asarray(fit.length_scale, dtype=float))
+        self.noise_ = fit.noise
+        self._set_cholesky(np.asarray(fit.L, dtype=float))
+        self._set_posterior(Xs, np.asarray(fit.alpha).reshape(n, -1), np.atleast_1d(fit.y_mean),
+                            np.atleast_1d(fit.y_std))
         return self
 
     def _set_posterior(self, Xs: np.ndarray, alpha: np.ndarray, y_mean: np.ndarray, y_std: np.ndarray) -> None:
@@ -177,17 +184,25 @@ class GPMap:
         self._fold()
 
     # -- the posterior with fixed hyperparameters (no optimization): cheap enough for every step --
-    # The lower Cholesky factor of K + noise I lives in a Fortran-ordered buffer with room to grow,
-    # so extending it by a point copies nothing: O(n^2) for the triangular solves and no more.
+    # Up to EXTEND_MIN points a posterior is recomputed with numpy (O(n^3), about 0.2 ms a map at
+    # the online window's 50 points, and nothing beyond numpy is imported). Above it an extension
+    # is O(n^2) a point (core/bordered.py, which imports scipy's BLAS and LAPACK).
+    EXTEND_MIN = 64
+
     @property
     def L_(self) -> np.ndarray:
-        return self._Lbuf[: self._n, : self._n]
+        """The lower Cholesky factor of K + (noise + jitter) I on the training inputs, (n, n)."""
+        if self._L is None:
+            if self._bordered is not None:  # after an extension: unpacked when asked for
+                self._L = self._bordered.L()
+            else:  # a model saved in format 2: the factor in a padded Fortran buffer
+                self._L = np.ascontiguousarray(self.__dict__.pop("_Lbuf")[: self._n, : self._n])
+        return self._L
 
     def _set_cholesky(self, L: np.ndarray) -> None:
-        n = len(L)
-        self._Lbuf = np.zeros((n + 16, n + 16), order="F")
-        self._Lbuf[:n, :n] = L
-        self._n = n
+        self._L = np.ascontiguousarray(L)
+        self._n = len(L)
+        self._bordered = None  # the packed factor, made by the first extension above EXTEND_MIN
 
     def _kernel(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """The RBF part of the fitted kernel between standardized inputs, (len(A), len(B))."""
@@ -195,47 +210,50 @@ class GPMap:
         d2 = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * a @ b.T
         return self.amp_ * np.exp(-0.5 * np.maximum(d2, 0.0))
 
-    def _solve(self, R: np.ndarray, Xs: np.ndarray) -> None:
-        """The posterior weights for residuals R on inputs Xs, with ``L_`` already for Xs
-        (scikit-learn's normalize_y: the targets' mean and std, a zero std taken as 1)."""
-        y_mean = R.mean(axis=0)
+    @staticmethod
+    def _normalization(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """scikit-learn's normalize_y: the targets' mean and std, a zero std taken as 1."""
         y_std = R.std(axis=0)
-        y_std = np.where(y_std < 10 * np.finfo(float).eps, 1.0, y_std)
-        Yn = (R - y_mean) / y_std
-        from scipy.linalg import cho_solve
-        self._set_posterior(Xs, cho_solve((self.L_, True), Yn, check_finite=False), y_mean, y_std)
+        return R.mean(axis=0), np.where(y_std < 10 * np.finfo(float).eps, 1.0, y_std)
 
     def condition(self, X: np.ndarray, Y: np.ndarray) -> GPMap:
         """The posterior on (X, Y) with the fitted hyperparameters and input standardization:
-        what scikit-learn gives with the fitted kernel and no optimizer (tested)."""
+        what scikit-learn gives with the fitted kernel and no optimizer (tested); numpy alone."""
         Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
         R = self._mean_and_residual(Xs, np.asarray(Y, dtype=float))
         K = self._kernel(Xs, Xs)
         K[np.diag_indices_from(K)] += self.noise_ + 1e-10  # the white noise, and sklearn's jitter
         self._set_cholesky(np.linalg.cholesky(K))
-        self._solve(R, Xs)
+        y_mean, y_std = self._normalization(R)
+        alpha = np.linalg.solve(K, (R - y_mean) / y_std)
+        self._set_posterior(Xs, alpha, y_mean, y_std)
         return self
 
     def extend(self, X: np.ndarray, Y: np.ndarray, X_new: np.ndarray) -> GPMap:
-        """``condition`` on (X, Y) when X is the current training inputs plus the rows
-        ``X_new`` at its end: the Cholesky factor is extended, not recomputed (O(n^2) a row)."""
+        """``condition`` on (X, Y) when X is the current training inputs plus the rows ``X_new``
+        at its end: O(n^2) a row above EXTEND_MIN points (core/bordered.py: the factor extended,
+        not recomputed), a recompute below. Equal to ``condition`` to rounding (tests/test_gpfit.py)."""
+        X = np.asarray(X, dtype=float)
+        Y = np.asarray(Y, dtype=float)
+        if len(X) <= self.EXTEND_MIN:
+            return self.condition(X, Y)
         Xn = (np.asarray(X_new, dtype=float) - self.x_mean_) / self.x_scale_
-        old = self.Xs_train_
-        K12 = self._kernel(old, Xn)
-        K22 = self._kernel(Xn, Xn)
-        K22[np.diag_indices_from(K22)] += self.noise_ + 1e-10
-        from scipy.linalg import solve_triangular
-        L21 = solve_triangular(self.L_, K12, lower=True, check_finite=False).T
-        L22 = np.linalg.cholesky(K22 - L21 @ L21.T)
-        n, k = len(old), len(Xn)
-        if n + k > len(self._Lbuf):  # grow the buffer (amortized: doubling)
-            buf = np.zeros((2 * (n + k), 2 * (n + k)), order="F")
-            buf[:n, :n] = self.L_
-            self._Lbuf = buf
-        self._Lbuf[n:n + k, :n], self._Lbuf[n:n + k, n:n + k] = L21, L22
-        self._n = n + k
-        Xs = np.vstack([old, Xn])
-        self._solve(self._mean_and_residual(Xs, np.asarray(Y, dtype=float)), Xs)
+        Xs = np.vstack([self.Xs_train_, Xn])
+        n = len(self.Xs_train_)
+        C = np.hstack([Y, Xs, np.ones((len(Xs), 1))])  # G is K^-1 of these columns
+        if self._bordered is None:
+            from selfid_cli.core.bordered import BorderedSolve
+            self._bordered = BorderedSolve(self.L_, C[:n])
+        kappa = self.amp_ + self.noise_ + 1e-10
+        for m in range(n, len(Xs)):
+            if not self._bordered.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa, C[m]):
+                return self.condition(X, Y)  # a point that duplicates old ones to rounding
+        self._n, self._L = len(Xs), None
+        R = self._mean_and_residual(Xs, Y)
+        y_mean, y_std = self._normalization(R)
+        d, G = Y.shape[1], self._bordered.G
+        alpha = (G[:, :d] - G[:, d:-1] @ self.B_[:-1] - G[:, -1:] * (self.B_[-1] + y_mean)[None, :]) / y_std
+        self._set_posterior(Xs, alpha, y_mean, y_std)
         return self
 
     def predict_std(self, X: np.ndarray) -> np.ndarray:
@@ -289,15 +307,25 @@ class GPMap:
         # would import scikit-learn, about 1.4 s, into every command that only predicts)
         state = self.__dict__.copy()
         state.pop("gp_", None)
-        state["_Lbuf"] = np.asfortranarray(self.L_.copy())  # no spare room on disk
-        state["_Kinv"] = None
+        state.pop("_fit_R", None)
+        state.pop("_fit_Xs", None)
+        state["_L"] = self.L_.copy()
+        state.pop("_Lbuf", None)
+        state["_bordered"] = state["_Kinv"] = None  # remade when needed
         return state
 
     def predict_sklearn(self, X: np.ndarray) -> np.ndarray:
-        """Posterior mean through scikit-learn's ``predict`` (the reference for the fast path);
-        only on a map fitted in this process."""
+        """Posterior mean through scikit-learn's ``predict`` (the reference for the fast path) of
+        the map as fitted; only on a map fitted in this process."""
         if not hasattr(self, "gp_"):
-            raise ValueError("the scikit-learn regressor is not saved with a model: fit it in this process")
+            if not hasattr(self, "_fit_R"):
+                raise ValueError("the scikit-learn regressor is not saved with a model: fit it in this process")
+            from sklearn.gaussian_process import GaussianProcessRegressor
+
+            from selfid_cli.core.gpfit import kernel_object
+            kernel = kernel_object(self.amp_, 1.0 / self.inv_ls_, self.noise_, self.params)
+            self.gp_ = GaussianProcessRegressor(kernel=kernel, normalize_y=True, optimizer=None).fit(
+                self._fit_Xs, self._fit_R)
         Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
         resid = np.asarray(self.gp_.predict(Xs)).reshape(len(Xs), -1)
         return self._affine(Xs) + resid
@@ -311,10 +339,11 @@ class ManipulationModel:
     """Gamma (u -> dz) and Gamma^-1 (dz -> u), fitted on the same dataset (Alg. 2 line 13).
 
     dz has ``params.pom_dims`` coordinates (the leading ones of the POM motion, mm).
-    ``FORMAT``: the saved model's format (2: the fast path's arrays only, no scikit-learn object).
+    ``FORMAT``: the saved model's format (2: the fast path's arrays only, no scikit-learn object;
+    3: the Cholesky factor saved as a plain array; format 2 files load as before).
     """
 
-    FORMAT = 2
+    FORMAT = 3
     forward_: GPMap
     inverse_: GPMap
 
