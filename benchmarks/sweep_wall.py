@@ -8,6 +8,7 @@ for each shipped object.
     .venv/bin/python benchmarks/sweep_wall.py                    # exp1's default half (500 cells), exp3 whole (200)
     git worktree add --detach /tmp/before 5bd99f2
     .venv/bin/python benchmarks/sweep_wall.py --quick --before /tmp/before
+    .venv/bin/python benchmarks/sweep_wall.py --before /tmp/before --no-memo-off   # this code beside that
 
 Each sweep runs as its own process (`python -m selfid_cli sweep FILE -q`, the experiment's 2
 jobs) in a fresh output folder, from the checkout it measures (its folder first on PYTHONPATH);
@@ -130,9 +131,10 @@ def main() -> None:
     ap.add_argument("--before", type=Path, help="another checkout to time beside this one (the code before)")
     ap.add_argument("--repeats", type=int, default=None, help="sweeps of each configuration (quick: 2, full: 1)")
     ap.add_argument("--keep", action="store_true", help="keep the output folders")
+    ap.add_argument("--no-memo-off", action="store_true", help="leave out the memo-off configuration")
     args = ap.parse_args()
     repeats = args.repeats or (2 if args.quick else 1)
-    configs = {"memo off": (ROOT, False), "memo on": (ROOT, True)}
+    configs = {"memo on": (ROOT, True)} if args.no_memo_off else {"memo off": (ROOT, False), "memo on": (ROOT, True)}
     if args.before is not None:
         configs = {"before": (args.before.resolve(), True), **configs}
     plant_builds(3 if args.quick else 10)

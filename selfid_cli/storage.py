@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import functools
 import hashlib
 import io
 import json
@@ -40,15 +41,21 @@ def now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def versions() -> dict:
-    """selfid's, Python's and each library's version (None: not installed)."""
+@functools.cache
+def _versions() -> tuple[tuple[str, str | None], ...]:
     out: dict[str, str | None] = {"selfid": __version__, "python": platform.python_version()}
     for lib in LIBRARIES:
         try:
             out[lib] = metadata.version(lib)
         except metadata.PackageNotFoundError:
             out[lib] = None
-    return out
+    return tuple(out.items())
+
+
+def versions() -> dict:
+    """selfid's, Python's and each library's version (None: not installed); read once a process
+    (importlib.metadata parses every package's METADATA file: 2-3 ms a library)."""
+    return dict(_versions())
 
 
 def reason(exc: OSError) -> str:

@@ -65,19 +65,37 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+class _FastLoader(yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader):  # type: ignore[misc]
+    """The same loader on libyaml's parser where PyYAML has it (its wheels do): 5-10x faster,
+    the same nodes, marks and values (the resolver and constructor stay PyYAML's; compared on
+    every shipped file in tests/test_typedyaml.py). Its error messages say less (no offending
+    character, no alias name), so a document it rejects is parsed again by ``_Loader`` for them."""
+
+
+_FastLoader.yaml_implicit_resolvers = _Loader.yaml_implicit_resolvers
+
+
+def _parse(text: str, source: str, loader_cls: type) -> YamlDoc:
+    loader = loader_cls(text)
+    try:
+        node = loader.get_single_node()
+        lines: dict[tuple, int] = {}
+        if node is not None:
+            lines[()] = node.start_mark.line + 1
+            _collect_lines(node, (), lines, source)
+        data = loader.construct_document(node) if node is not None else None
+    finally:
+        loader.dispose()
+    return YamlDoc(source, data, lines)
+
+
 def parse_yaml(text: str, source: str) -> YamlDoc:
     """Parse YAML ``text``; ``source`` names it in errors."""
     try:
-        loader = _Loader(text)
         try:
-            node = loader.get_single_node()
-            lines: dict[tuple, int] = {}
-            if node is not None:
-                lines[()] = node.start_mark.line + 1
-                _collect_lines(node, (), lines, source)
-            data = loader.construct_document(node) if node is not None else None
-        finally:
-            loader.dispose()
+            return _parse(text, source, _FastLoader)
+        except yaml.YAMLError:
+            return _parse(text, source, _Loader)  # for PyYAML's fuller message (it raises too)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -86,7 +104,6 @@ def parse_yaml(text: str, source: str) -> YamlDoc:
         raise ConfigError(source, f"not valid YAML: {exc}") from None
     except RecursionError:
         raise ConfigError(source, "not valid YAML: a self-referencing alias (or nesting too deep)") from None
-    return YamlDoc(source, data, lines)
 
 
 def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int], source: str,

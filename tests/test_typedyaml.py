@@ -92,3 +92,22 @@ def test_yaml_pitfalls_are_caught(tmp_path):
     assert _build("name: x\npair: [1.0e0, 2e3]\n").pair == (1.0, 2000.0)  # YAML 1.2 floats
     with pytest.raises(ConfigError, match="self-referencing"):
         _build("name: &a [*a]\n")
+
+
+def test_the_fast_parser_reads_every_shipped_file_as_the_pure_python_one():
+    """libyaml's parser (``_FastLoader``) and PyYAML's own (``_Loader``): the same values, the same
+    line of every key, on every YAML file the project ships."""
+    from pathlib import Path
+
+    import yaml
+
+    from selfid_cli.typedyaml import _FastLoader, _Loader, _parse
+    if not yaml.__with_libyaml__:
+        pytest.skip("this PyYAML has no libyaml: both are the pure-Python parser")
+    root = Path(__file__).resolve().parents[1]
+    files = sorted([*root.glob("configs/**/*.yaml"), *root.glob("trajectories/**/*.yaml")])
+    assert len(files) > 20
+    for f in files:
+        text = f.read_text()
+        fast, pure = _parse(text, str(f), _FastLoader), _parse(text, str(f), _Loader)
+        assert fast.data == pure.data and fast.lines == pure.lines, f
