@@ -78,4 +78,9 @@ effects:
     offset_mm: 3.0
     angle_deg: 10.0
     preload_units: 8.0
+  step_end:                   # 7. a step ends as on the hand: when no servo reports Moving, then the camera's frames
+    enabled: true
+    moving_threshold_rpm: 2.29  # XM430 Moving Threshold, default 10 x 0.229 rev/min
+    profile_velocity_rpm: 30.0  # the hardware backend's profile velocity
+    frames_ms: 100.0            # 3 frames at 30 Hz after the servos stop
 events: []                    # 6. scripted disturbances, e.g. configs/scenarios/bump.yaml

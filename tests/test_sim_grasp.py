@@ -14,7 +14,7 @@ from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant
 
-EFFECTS = ("camera", "calibration", "servo", "friction", "regrasp")
+EFFECTS = ("camera", "calibration", "servo", "friction", "regrasp", "step_end")
 SKIP = {"timer"}  # wall-clock timings of MuJoCo's own stages, not state
 
 

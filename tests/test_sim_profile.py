@@ -11,7 +11,7 @@ from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant
 from selfid_cli.plants.sim.profile import Bump, Event
 
-EFFECTS = ("camera", "calibration", "servo", "friction", "regrasp")
+EFFECTS = ("camera", "calibration", "servo", "friction", "regrasp", "step_end")
 
 
 @pytest.fixture(scope="module")
@@ -119,3 +119,30 @@ def test_hardware_profile_same_seed_bit_identical(base):
         return np.array([p.observe().z] + [p.execute(u).z for u in us])
     a, b, c = run(4), run(4), run(5)
     assert np.array_equal(a, b) and not np.array_equal(a, c)
+
+
+def test_a_step_ends_when_the_servos_stop_then_the_camera_looks(base):
+    """step_end: with friction's creep a step at rest takes up to the settle cap (the apple: most
+    steps); as on the hand it ends once no tendon moves faster than the servos' Moving Threshold
+    and the motion profile is done, plus the camera's frames. Off, the at-rest rule is kept."""
+    ph, se = base.physics, base.effects.step_end
+    frames = round(se.frames_ms / 1000 / ph.timestep_s)
+    us = np.random.default_rng(0).uniform(-2, 2, (15, 2))
+    at_rest, as_hand = plant(only(base, "friction"), obj="apple"), plant(only(base, "friction", "step_end"), obj="apple")
+    rest_steps, hand_steps, gap = [], [], []
+    for u in us:
+        a, b = at_rest.execute(u), as_hand.execute(u)
+        rest_steps.append(at_rest.last_settle_steps)
+        hand_steps.append(as_hand.last_settle_steps)
+        gap.append(np.linalg.norm(a.z_true[:2] - b.z_true[:2]))
+        # the servos have stopped: every tendon under the Moving Threshold (after the frames too)
+        moving = se.moving_threshold_rpm * 6.0 * base.actuator.mm_per_unit / 1000.0
+        assert np.max(np.abs(as_hand.data.actuator_velocity)) < moving
+    assert max(rest_steps) == ph.max_settle_steps  # the creep: the at-rest rule runs to its cap
+    assert all(frames < n < frames + 200 for n in hand_steps)
+    assert max(gap) < 0.5  # the object where it was, to what still creeps (mm)
+    # switched off, execute() is the at-rest rule exactly
+    off = plant(only(base, "friction"), obj="apple")
+    for u, n in zip(us, rest_steps, strict=True):
+        off.execute(u)
+        assert off.last_settle_steps == n

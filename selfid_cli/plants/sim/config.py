@@ -109,7 +109,7 @@ class SimConfig:
             raise ParamError("hand", "palm_y_mm must be below grasp_y_mm")
 
     def on(self, effect: str) -> bool:
-        """Does ``effect`` (camera, calibration, servo, friction, regrasp) apply in this run?"""
+        """Does ``effect`` (camera, calibration, servo, friction, regrasp, step_end) apply in this run?"""
         return self.profile == "hardware" and getattr(self.effects, effect).enabled
 
 

@@ -126,6 +126,27 @@ class SimPlant(PlantBase):
         self.last_settle_steps = n
         return n
 
+    def _settle_as_the_hand(self, applied: np.ndarray) -> int:
+        """The step_end effect: physics until the servos would report not moving -- every tendon
+        slower than the Moving Threshold, and the motion profile's time for the largest target
+        change gone -- then the camera's frames (configs/sim.yaml, effects.step_end)."""
+        se, ph, act = self.cfg.effects.step_end, self.cfg.physics, self.cfg.actuator
+        m, d = self.model, self.data
+        deg_per_s = 6.0  # one rev/min
+        moving = se.moving_threshold_rpm * deg_per_s * act.mm_per_unit / 1000.0      # tendon m/s
+        profile = float(np.max(np.abs(applied))) / (se.profile_velocity_rpm * deg_per_s)  # s
+        n = 0
+        while n < ph.max_settle_steps:
+            mujoco.mj_step(m, d, nstep=ph.settle_chunk)
+            n += ph.settle_chunk
+            if n * ph.timestep_s >= profile and np.max(np.abs(d.actuator_velocity)) < moving:
+                break
+        frames = int(round(se.frames_ms / 1000.0 / ph.timestep_s))
+        if frames:
+            mujoco.mj_step(m, d, nstep=frames)
+        self.last_settle_steps = n + frames
+        return n + frames
+
     def touching(self) -> tuple[bool, bool]:
         """Does finger A / the thumb press on the object (normal force above the threshold)?"""
         m, d = self.model, self.data
@@ -258,7 +279,10 @@ class SimPlant(PlantBase):
         applied = new - self._targets
         self._targets = new
         self._apply_targets()
-        self._settle()
+        if self.cfg.on("step_end"):
+            self._settle_as_the_hand(applied)
+        else:
+            self._settle()
         self._steps += 1
         happened = tuple(self._apply_event(ev) for ev in self._events.get(self._steps, ()))
         self._check_grasp()
@@ -309,7 +333,7 @@ class SimPlant(PlantBase):
                            force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
                            grasp_margin=self.grasp_margin(),
                            detail={"touching": list(touch), "profile": self.cfg.profile, "steps": self._steps,
-                                   "effects": [e for e in ("camera", "calibration", "servo", "friction", "regrasp")
+                                   "effects": [e for e in ("camera", "calibration", "servo", "friction", "regrasp", "step_end")
                                                if self.cfg.on(e)],
                                    **({"camera_frames": self._camera.frames, "camera_sightings": self._camera.sightings}
                                       if self._camera else {})})

@@ -80,6 +80,22 @@ class RegraspEffect:
 
 
 @params
+class StepEndEffect:
+    """7. How a step ends on the hand: as the hardware backend ends it, when no servo reports
+    Moving (its speed under the Moving Threshold, and its motion profile done), then the camera's
+    frames of the observation; whatever still creeps is left creeping. Without it a step ends
+    when every joint and the object are at rest (the ideal profile's rule), which friction's creep
+    keeps from happening for up to the settle cap."""
+
+    enabled: bool = param(default=True, help="end a step when the servos stop moving, then the camera's frames (else: at rest)")
+    moving_threshold_rpm: float = param(
+        default=2.29, help="a servo reports Moving above this speed, rev/min (XM430 Moving Threshold: 10 x 0.229, the default)", gt=0)
+    profile_velocity_rpm: float = param(
+        default=30.0, help="the servos' motion-profile speed, rev/min (the hardware backend's profile_velocity_rpm)", gt=0)
+    frames_ms: float = param(default=100.0, help="time from the servos' stop to the observation, ms (3 frames at 30 Hz)", ge=0)
+
+
+@params
 class Effects:
     """The effects of the hardware profile (each applies only with ``sim.profile: hardware``)."""
 
@@ -88,6 +104,7 @@ class Effects:
     servo: ServoEffect = param(default_factory=ServoEffect, help="3. backlash and deadband of the servos")
     friction: FrictionEffect = param(default_factory=FrictionEffect, help="4. tendon and joint friction")
     regrasp: RegraspEffect = param(default_factory=RegraspEffect, help="5. a new grasp each run")
+    step_end: StepEndEffect = param(default_factory=StepEndEffect, help="7. a step ends as on the hand: the servos stop, the camera looks")
 
 
 @params
