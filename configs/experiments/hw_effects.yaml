@@ -1,9 +1,8 @@
 # Each effect of the hardware profile, measured: the hardware profile with one effect switched off
 # (no-X, leave-one-out) and the ideal hand with only that effect (only-X, add-one; effect 7,
-# step_end, included), beside the full
-# profile and the ideal hand; both variants, 20 initial actions, 5 objects x the square, one seed
-# (5 traces a row: the issue's 5 objects x 4 trajectories x 3 seeds would take about 6 hours of
-# this 2-core machine).
+# step_end, included), beside the full profile and the ideal hand; both variants, 20 initial
+# actions, 5 objects x 4 trajectories x 1 seed = 20 traces a row (560 cells, about 15 minutes on a
+# 2-core machine; the issue's 3 seeds: `repeats: 3`, three times that).
 name: hw_effects
 description: contribution of each effect of the hardware profile, leave-one-out and add-one
 out: runs/hw_effects
@@ -27,7 +26,7 @@ grid:
   condition: [ideal, hardware, no-camera, no-calibration, no-servo, no-friction, no-regrasp, no-step_end, only-camera, only-calibration, only-servo, only-friction, only-regrasp, only-step_end]
   variant: [default, paper]
   object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
-  trajectory: [square]
+  trajectory: [triangle, square, pi, spiral]
   initial: [20]
   sigma: [0.1]
   repeats: 1

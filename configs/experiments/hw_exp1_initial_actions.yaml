@@ -1,8 +1,7 @@
 # On the hardware profile of the simulated hand (configs/profiles/hardware.yaml, docs/sim.md).
 # The paper's Sec. VI-B (Fig. 9): 10, 15, 20, 25, 30 initial exploratory actions x 5 objects
-# x 4 trajectories, sigma = 0.1; both variants. One repeat (100 traces a variant), not the
-# paper's 5: a paper-variant cell takes about a minute on the hardware profile (its MPC stalls
-# until the step budget), 5 repeats would take about 8 hours of this 2-core machine.
+# x 4 trajectories x 5 repeats, sigma = 0.1; both variants (500 traces a variant; about 15
+# minutes on a 2-core machine since a step ends as on the hand, effect 7 of docs/sim.md).
 name: hw_exp1_initial_actions
 description: manipulation error and adapting actions vs the number of initial exploratory actions
 out: runs/hw_exp1
@@ -14,4 +13,4 @@ grid:
   trajectory: [triangle, square, pi, spiral]
   initial: [10, 15, 20, 25, 30]
   sigma: [0.1]
-  repeats: 1
+  repeats: 5
