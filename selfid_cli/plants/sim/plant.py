@@ -10,7 +10,9 @@ With ``sim.profile: hardware`` the real hand's difficulties apply, each effect o
 (``sim.effects``, selfid_cli/plants/sim/profile.py): the POM measured by a rendered camera and the
 real tag tracker, in the frame of a camera mounted a little off (both reported in that frame);
 servo backlash and deadband on the spools; tendon and joint friction; a new grasp every run;
-and scripted events (``sim.events``: bumps, friction and spring changes) at given steps.
+steps that end as on the hand (``step_end``: when no servo would report Moving, then the
+camera's frames, instead of at rest); and scripted events (``sim.events``: bumps, friction and
+spring changes) at given steps.
 """
 
 from __future__ import annotations
