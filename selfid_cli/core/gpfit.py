@@ -40,6 +40,12 @@ class GPFit:
     y_std: np.ndarray
 
 
+def normalize_y(Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """scikit-learn's normalize_y: the targets' mean and std per column, a zero std taken as 1."""
+    y_std = np.std(Y, axis=0)
+    return np.mean(Y, axis=0), np.where(y_std < 10 * np.finfo(y_std.dtype).eps, 1.0, y_std)
+
+
 class _Pairs:
     """What does not change during a fit: the index pairs i < j of the n points in pdist's
     order, the diagonal, and the squared differences of the inputs per dimension (n, n, d)."""
@@ -70,12 +76,14 @@ def _kernel(X: np.ndarray, theta: np.ndarray, pairs: _Pairs, gradient: bool):
     Kr[pairs.j, pairs.i] = e
     Kr[pairs.diag] = 1.0
     K = amp * Kr
+    G = None
+    if gradient:
+        G = np.empty((n, n, d + 2))
+        G[:, :, 0] = K  # d/dlog(amp): amp * Kr, before the diagonal's noise
     K[pairs.diag] += noise
     K[pairs.diag] += JITTER
-    if not gradient:
+    if G is None:
         return K, None
-    G = np.empty((n, n, d + 2))
-    G[:, :, 0] = amp * Kr
     if d == 1:
         D = np.zeros((n, n))
         D[pairs.i, pairs.j] = dists
@@ -110,29 +118,27 @@ def _neg_lml(theta: np.ndarray, X: np.ndarray, y: np.ndarray, pairs: _Pairs, lap
     return -lml, -grad
 
 
-def fit_rbf_gp(X: np.ndarray, Y: np.ndarray, *, amp: float, length_scale: np.ndarray, noise: float,
-               length_scale_bounds: tuple[float, float], noise_bounds: tuple[float, float],
-               restarts: int, random_state: int) -> GPFit:
+def fit_rbf_gp(X: np.ndarray, Y: np.ndarray, *, amp: float, length_scale: np.ndarray, noise: float, params,
+               random_state: int) -> GPFit:
     """Maximize the marginal likelihood from the given start and ``restarts`` random ones, then
     the posterior: scikit-learn's ``GaussianProcessRegressor(kernel, normalize_y=True,
     n_restarts_optimizer=restarts, random_state=random_state).fit(X, Y)`` for the kernel
     ``ConstantKernel(amp, AMP_BOUNDS) * RBF(length_scale, length_scale_bounds) +
-    WhiteKernel(noise, noise_bounds)``. X (n, d) and Y (n, m) as float arrays, m >= 1."""
+    WhiteKernel(noise, noise_bounds)``, the bounds and restarts from ``params`` (the model's
+    ModelParams). X (n, d) and Y (n, m) as float arrays, m >= 1."""
     from scipy.linalg import cho_solve, cholesky
     from scipy.linalg.lapack import get_lapack_funcs
     from scipy.optimize import minimize
     X = np.asarray(X, dtype=np.float64)
     Y = np.asarray(Y, dtype=np.float64)
     d = X.shape[1]
-    y_mean = np.mean(Y, axis=0)
-    y_std = np.std(Y, axis=0)
-    y_std[y_std < 10 * np.finfo(y_std.dtype).eps] = 1.0
+    y_mean, y_std = normalize_y(Y)
     y = (Y - y_mean) / y_std
     ls = np.broadcast_to(np.asarray(length_scale, dtype=float), (d,))
     theta0 = np.hstack([np.log(np.hstack([amp])), np.log(np.hstack([ls])), np.log(np.hstack([noise]))])
     bounds = np.log(np.vstack([np.atleast_2d(AMP_BOUNDS)]
-                              + [np.atleast_2d(length_scale_bounds)] * d
-                              + [np.atleast_2d(noise_bounds)]))
+                              + [np.atleast_2d(params.length_scale_bounds)] * d
+                              + [np.atleast_2d(params.noise_bounds)]))
 
     pairs = _Pairs(X)
     lapack = (*get_lapack_funcs(("potrf", "potrs"), (X,)), np.eye(len(X)))
@@ -143,7 +149,7 @@ def fit_rbf_gp(X: np.ndarray, Y: np.ndarray, *, amp: float, length_scale: np.nda
 
     optima = [run(theta0)]
     rs = np.random.RandomState(random_state)
-    for _ in range(restarts):
+    for _ in range(params.restarts):
         optima.append(run(rs.uniform(bounds[:, 0], bounds[:, 1])))
     theta = optima[int(np.argmin([f for _, f in optima]))][0]
     K, _ = _kernel(X, theta, pairs, gradient=False)

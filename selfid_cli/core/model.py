@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from selfid_cli.core.gpfit import JITTER, fit_rbf_gp, fit_sklearn, kernel_object, normalize_y
 from selfid_cli.core.params import ParamError, param, params
 
 if TYPE_CHECKING:
@@ -155,14 +156,10 @@ class GPMap:
             (warm.amp_, 1.0 / warm.inv_ls_, float(np.clip(warm.noise_, *self.params.noise_bounds)))
         ls = np.clip(ls, *self.params.length_scale_bounds)
         if self.params.fitter == "sklearn":
-            from selfid_cli.core.gpfit import fit_sklearn
             fit, self.gp_ = fit_sklearn(Xs, R, amp=amp, length_scale=ls, noise=noise, params=self.params,
                                         random_state=random_state)
         else:
-            from selfid_cli.core.gpfit import fit_rbf_gp
-            fit = fit_rbf_gp(Xs, R, amp=amp, length_scale=ls, noise=noise,
-                             length_scale_bounds=self.params.length_scale_bounds,
-                             noise_bounds=self.params.noise_bounds, restarts=self.params.restarts,
+            fit = fit_rbf_gp(Xs, R, amp=amp, length_scale=ls, noise=noise, params=self.params,
                              random_state=random_state)
         self._fit_Xs, self._fit_R = Xs, R  # for predict_sklearn's reference regressor; not saved
         self.amp_ = fit.amp
@@ -210,21 +207,15 @@ class GPMap:
         d2 = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * a @ b.T
         return self.amp_ * np.exp(-0.5 * np.maximum(d2, 0.0))
 
-    @staticmethod
-    def _normalization(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """scikit-learn's normalize_y: the targets' mean and std, a zero std taken as 1."""
-        y_std = R.std(axis=0)
-        return R.mean(axis=0), np.where(y_std < 10 * np.finfo(float).eps, 1.0, y_std)
-
     def condition(self, X: np.ndarray, Y: np.ndarray) -> GPMap:
         """The posterior on (X, Y) with the fitted hyperparameters and input standardization:
         what scikit-learn gives with the fitted kernel and no optimizer (tested); numpy alone."""
         Xs = (np.asarray(X, dtype=float) - self.x_mean_) / self.x_scale_
         R = self._mean_and_residual(Xs, np.asarray(Y, dtype=float))
         K = self._kernel(Xs, Xs)
-        K[np.diag_indices_from(K)] += self.noise_ + 1e-10  # the white noise, and sklearn's jitter
+        K[np.diag_indices_from(K)] += self.noise_ + JITTER  # the white noise, and sklearn's jitter
         self._set_cholesky(np.linalg.cholesky(K))
-        y_mean, y_std = self._normalization(R)
+        y_mean, y_std = normalize_y(R)
         alpha = np.linalg.solve(K, (R - y_mean) / y_std)
         self._set_posterior(Xs, alpha, y_mean, y_std)
         return self
@@ -244,13 +235,13 @@ class GPMap:
         if self._bordered is None:
             from selfid_cli.core.bordered import BorderedSolve
             self._bordered = BorderedSolve(self.L_, C[:n])
-        kappa = self.amp_ + self.noise_ + 1e-10
+        kappa = self.amp_ + self.noise_ + JITTER
         for m in range(n, len(Xs)):
             if not self._bordered.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa, C[m]):
                 return self.condition(X, Y)  # a point that duplicates old ones to rounding
         self._n, self._L = len(Xs), None
         R = self._mean_and_residual(Xs, Y)
-        y_mean, y_std = self._normalization(R)
+        y_mean, y_std = normalize_y(R)
         d, G = Y.shape[1], self._bordered.G
         alpha = (G[:, :d] - G[:, d:-1] @ self.B_[:-1] - G[:, -1:] * (self.B_[-1] + y_mean)[None, :]) / y_std
         self._set_posterior(Xs, alpha, y_mean, y_std)
@@ -322,7 +313,6 @@ class GPMap:
                 raise ValueError("the scikit-learn regressor is not saved with a model: fit it in this process")
             from sklearn.gaussian_process import GaussianProcessRegressor
 
-            from selfid_cli.core.gpfit import kernel_object
             kernel = kernel_object(self.amp_, 1.0 / self.inv_ls_, self.noise_, self.params)
             self.gp_ = GaussianProcessRegressor(kernel=kernel, normalize_y=True, optimizer=None).fit(
                 self._fit_Xs, self._fit_R)
