@@ -78,6 +78,8 @@ class SimPlant(PlantBase):
         )
         self._pom_site = m.site("pom").id
         self._qvel_tol = cfg.physics.settle_velocity
+        # step_end: a servo reports Moving above this tendon speed, m/s (1 rev/min = 6 deg/s of spool)
+        self._moving_m_s = cfg.effects.step_end.moving_threshold_rpm * 6.0 * cfg.actuator.mm_per_unit / 1000.0
         self._lower = np.zeros(2)
         self._upper = np.full(2, cfg.actuator.target_max_units)
         self._targets = np.zeros(2)
@@ -132,11 +134,10 @@ class SimPlant(PlantBase):
         """The step_end effect: physics until the servos would report not moving -- every tendon
         slower than the Moving Threshold, and the motion profile's time for the largest target
         change gone -- then the camera's frames (configs/sim.yaml, effects.step_end)."""
-        se, ph, act = self.cfg.effects.step_end, self.cfg.physics, self.cfg.actuator
+        se, ph = self.cfg.effects.step_end, self.cfg.physics
         m, d = self.model, self.data
-        deg_per_s = 6.0  # one rev/min
-        moving = se.moving_threshold_rpm * deg_per_s * act.mm_per_unit / 1000.0      # tendon m/s
-        profile = float(np.max(np.abs(applied))) / (se.profile_velocity_rpm * deg_per_s)  # s
+        profile = float(np.max(np.abs(applied))) / (se.profile_velocity_rpm * 6.0)  # s (1 rev/min = 6 deg/s)
+        moving = self._moving_m_s
         n = 0
         while n < ph.max_settle_steps:
             mujoco.mj_step(m, d, nstep=ph.settle_chunk)
