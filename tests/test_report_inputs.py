@@ -104,3 +104,26 @@ def test_all_steps_errors_agree_with_eq7_at_mpc_steps_and_add_the_adapting_ones(
         assert row["error_max_all_traces_mm"] == max(r.error_all(stat=np.max) for r in cell)
         assert row["finished_true"] == sum(bool(r.finished_true) for r in cell)
     assert "finished (true POM)" in summary_markdown(rows)
+
+
+def test_a_run_that_did_not_finish_is_not_finished_on_the_true_pom_even_without_steps(two_sweeps):
+    # a grasp lost before the first MPC step leaves no step to judge the true POM by: the row
+    # still counts it as not finished, instead of making the whole count unknown
+    import copy
+    import dataclasses
+
+    from selfid_cli.core.records import RunStatus
+    from selfid_cli.report.metrics import EMPTY
+    one, _ = two_sweeps
+    runs = [r for r in load_runs([str(one)]) if r.sigma == 0.1]
+    lost = copy.copy(runs[0])
+    lost.status = RunStatus.GRASP_LOST
+    lost.__dict__["steps"] = EMPTY
+    assert lost.finished_true is False
+    (row,) = summary_rows([*runs, lost])
+    assert row["finished_true"] == sum(bool(r.finished_true) for r in runs)
+    unknown = copy.copy(runs[0])
+    unknown.__dict__["steps"] = dataclasses.replace(runs[0].steps, true_reached=None)
+    assert unknown.finished and unknown.finished_true is None
+    (row,) = summary_rows([*runs, unknown])
+    assert row["finished_true"] is None  # a finished run the log cannot judge: unknown

@@ -114,9 +114,13 @@ class Run:
 
     @property
     def finished_true(self) -> bool | None:
-        """Finished, and the true POM too came within alpha of every keypoint (None: unknown)."""
+        """Finished, and the true POM too came within alpha of every keypoint (None: finished,
+        and the log cannot tell, e.g. it holds no true POM). A run that did not finish did not
+        finish on the true POM either, whether or not it has steps to judge."""
+        if not self.finished:
+            return False
         s = self.steps
-        return None if s.true_reached is None else (self.finished and s.true_reached == s.total)
+        return None if s.true_reached is None else s.true_reached == s.total
 
     def error_mean(self, true: bool = False) -> float | None:
         e = self.errors_true if true else self.errors
