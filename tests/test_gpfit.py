@@ -110,7 +110,10 @@ def test_a_model_saved_in_format_2_loads_and_predicts_alike():
     m = saved["model"]
     assert m.format_ == 2
     q = saved["query"]
-    assert np.array_equal(m.forward(q), saved["forward"]) and np.array_equal(m.inverse(q / 3), saved["inverse"])
+    # to rounding: the file was saved with numpy 2.4, whose exp and matmul may round the last bit
+    # otherwise than another numpy's (numpy 1.26 does)
+    assert np.allclose(m.forward(q), saved["forward"], rtol=0, atol=1e-13)
+    assert np.allclose(m.inverse(q / 3), saved["inverse"], rtol=0, atol=1e-13)
     # it keeps learning: conditioned on one point more it equals a fresh fit's posterior on them
     U, dZ = np.vstack([saved["U"], q[:1]]), np.vstack([saved["dZ"], [[0.1, -0.2, 0.0]]])
     more = Dataset(U, dZ, ["explore"] * len(U))

@@ -12,8 +12,10 @@ and ``Sum`` build them; the likelihood and its gradient as ``log_marginal_likeli
 restarts drawn from a ``RandomState`` as ``fit`` draws them; the same ``scipy.optimize.minimize``
 call), so it returns the same hyperparameters, Cholesky factor and weights, bit for bit
 (tests/test_gpfit.py compares them with scikit-learn's on many datasets; the sweeps' tables are
-identical). Written against scikit-learn 1.9; ``ModelParams.fitter = "sklearn"`` keeps
-scikit-learn's own fit available.
+identical). Written against scikit-learn 1.9; tests/test_gpfit.py passes, bit for bit, with
+scikit-learn 1.4.0 (numpy 1.26.4, scipy 1.11.4: the oldest pyproject allows), 1.4.2 and 1.6.1
+(numpy 1.26.4), 1.5.2, 1.7.2, 1.8.0 and 1.9.1 (numpy 2.4.6, scipy 1.17.1).
+``ModelParams.fitter = "sklearn"`` keeps scikit-learn's own fit available.
 """
 
 from __future__ import annotations
