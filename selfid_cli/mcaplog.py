@@ -23,12 +23,17 @@ the file, with the same log time.
 Crash safety: the writer flushes (finishes the chunk in progress and writes it out) after every
 executed action's observation, so a killed process loses at most the step in flight. A file
 that was never finished has no summary section; ``read_log`` reads it record by record up to
-its torn tail, and tells such a file from a damaged one (selfid_cli.logread).
+its torn tail, and tells such a file from a damaged one (selfid_cli.logread). A power loss is
+another matter: the flushes hand the data to the operating system, not the disk (an fsync a
+step would cost milliseconds each); ``close`` fsyncs the finished file, and its folder's entry
+for it is made durable with the session's other files (storage.made_in_place), so a command
+that has ended has its whole log on disk.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -37,7 +42,7 @@ from typing import Any, Protocol
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from selfid_cli import signals
+from selfid_cli import signals, storage
 from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
 from selfid_cli.logread import scan_log
 
@@ -205,11 +210,14 @@ class McapLog:
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            with signals.critical():
+            with signals.critical(), storage.writing(self.path, "cannot finish the log"):
                 try:
                     self._writer.finish()
+                    self._file.flush()
+                    os.fsync(self._file.fileno())
                 finally:
                     self._file.close()
+            storage.made_in_place(self.path)
 
 
 def iter_log(path: str | Path) -> Iterator[tuple[str, int, dict]]:

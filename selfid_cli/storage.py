@@ -138,6 +138,17 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         _fsync_folder(path.parent)
 
 
+def made_in_place(path: Path | str) -> None:
+    """``path`` was created where it is, not renamed into place (a log written as the run goes),
+    and its contents fsynced: make its folder's entry for it durable, at the end of the deferred
+    block (``folder_syncs_deferred``) or now."""
+    folder = Path(path).parent
+    if _DEFERRED.depth:
+        _DEFERRED.folders[folder] = None
+    else:
+        _fsync_folder(folder)
+
+
 def atomic_write_json(path: Path, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
 

@@ -109,10 +109,17 @@ def test_a_power_loss_anywhere_in_two_runs_leaves_a_session_that_loads(toy, tmp_
     final, journal, _ = next(_states(events, len(events)))
     assert journal == (s / JOURNAL).read_bytes().count(b"\n") == 10
     assert final[str(s / "manifest.json")] == (s / "manifest.json").read_bytes()
-    # the fsyncs this takes: a new session's first run 9 files + 3 folders, a later run's 8 + 4
-    # (it says in the manifest which files it replaces, and syncs that first)
+    # the fsyncs this takes: a new session's first run 10 files + 4 folders, a later run's 9 + 5
+    # (it says in the manifest which files it replaces, and syncs that first); of them the run's
+    # log, once finished, and then its folder (the log is made in place, not renamed)
     runs = [events[:ends[0]], events[ends[0]:]]
-    assert [sum(1 for e in run if e[0] in ("fsync", "dir")) for run in runs] == [12, 12]
+    assert [sum(1 for e in run if e[0] in ("fsync", "dir")) for run in runs] == [14, 14]
+    logs = sorted((s / "runs").glob("*.mcap"))
+    assert len(logs) == 2
+    for run, log in zip(runs, logs, strict=True):
+        synced = [i for i, e in enumerate(run) if e[0] == "fsync" and e[1] == str(log)]
+        assert len(synced) == 1 and run[synced[0]][2] == log.read_bytes(), f"{log.name}: not fsynced whole"
+        assert ("dir", str(log.parent)) in run[synced[0]:], f"{log.name}: its folder entry not made durable"
 
 
 def test_outside_a_command_run_each_atomic_write_syncs_its_folder(tmp_path, monkeypatch):
