@@ -44,4 +44,5 @@ tracker:
   threads: 1
   frozen_frames: 3            # identical frames in a row: the camera feed is frozen, the run stops
   min_motion_mm: 0.05         # the tag must move at least this (and 4x the tracker's noise) with the servos ...
-  motion_check_units: 6.0     # ... by the time the controls have moved this far, or the run stops
+  motion_check_units: 20.0    # ... by the time the controls have moved this far (path), or the run stops
+  motion_check_net_units: 8.0 # ... and again whenever the targets get this far from where they were when it last moved

@@ -351,6 +351,44 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
 STILL = {"frozen": "camera feed frozen: 3 identical frames in a row", "stuck": "the tag does not move with the servos"}
 
 
+def _watch(steps, path_units=20.0, net_units=8.0, floor=0.05):
+    """Feed a MotionWatch (applied, POM) steps from targets 0 and POM 0: the step it stops at, and why."""
+    from selfid_cli.plants.hardware.plant import MotionWatch
+    w = MotionWatch(path_units, net_units)
+    targets, z = np.zeros(2), np.zeros(2)
+    assert w.see(z, targets, floor) is None
+    for i, (a, z) in enumerate(steps):
+        targets = targets + np.asarray(a, dtype=float)
+        w.moved(np.asarray(a, dtype=float))
+        problem = w.see(np.asarray(z, dtype=float), targets, floor)
+        if problem is not None:
+            return i, problem
+    return None, None
+
+
+def test_the_motion_watch_stops_a_tag_stuck_from_the_start_by_the_path_the_controls_travel():
+    still = [0.01, -0.01]  # within the floor (0.05 mm)
+    pairs = [((2.0, 0.0), still), ((-2.0, 0.0), [0.0, 0.0])] * 10  # back and forth: no net motion
+    at, why = _watch(pairs)
+    assert at == 9 and "controls moved 20.0 units" in why and "motion_check_units" in why  # 10 x 2 units
+    assert _watch(pairs, path_units=0.0) == (None, None)  # 0: off
+
+
+def test_the_motion_watch_stops_a_tag_that_comes_loose_mid_run_by_the_targets_net_motion():
+    follows = [((1.0, 0.0), [0.3 * (i + 1), 0.0]) for i in range(5)]  # 0.3 mm a unit: the tag moves
+    loose = [((1.0, 0.0), [1.5, 0.004 * (i % 2)]) for i in range(12)]  # stays at 1.5 mm, jittering
+    at, why = _watch(follows + loose)
+    assert at == 5 + 7 and "targets moved 8.0 units from where they were when the tag last moved" in why
+    assert "motion_check_net_units" in why and "come loose" in why
+    assert _watch(follows + loose, net_units=0.0) == (None, None)  # 0: off; the path rule looks no more
+    # dithering after the tag has moved (servo play: reversals that move nothing) is no stop,
+    # however far the controls travel; each time the tag moves the net rule starts again from there
+    dither = [((1.5, 0.0), [1.5, 0.0]), ((-1.5, 0.0), [1.5, 0.01])] * 20
+    assert _watch(follows + dither) == (None, None)
+    creep = [((1.0, 0.0), [1.5 + 0.06 * (i + 1), 0.0]) for i in range(30)]  # moves 0.06 mm a step: enough
+    assert _watch(follows + creep) == (None, None)
+
+
 @pytest.mark.parametrize("still", ["frozen", "stuck"])
 def test_hardware_check_jog_fails_when_the_tag_does_not_move(tmp_path, emu, monkeypatch, cli, still):
     code, out, err, _ = _check_with_jog(tmp_path, emu, monkeypatch, cli, SyntheticCamera(emu, **{still: True}))

@@ -96,9 +96,13 @@ class TrackerConfig:
                                "(a live sensor's noise makes every frame differ; 0: never)", ge=0)
     min_motion_mm: float = param(default=0.05, help="the least the tag must move (image plane) to count as moving with the "
                                  "servos; the floor is also 4 standard deviations of the tracker's measured noise", ge=0)
-    motion_check_units: float = param(default=6.0, help="once the controls have moved this far in all from the start of a "
-                                      "run (action units) while the tag has not moved by that floor, the run stops: the "
-                                      "tag is not moving with the servos (0: never)", ge=0)
+    motion_check_units: float = param(default=20.0, help="once the controls have moved this far in all from the start of "
+                                      "a run (action units, path length) while the tag has not moved by that floor, the run "
+                                      "stops: the tag is not moving with the servos (0: never)", ge=0)
+    motion_check_net_units: float = param(default=8.0, help="once the servo targets are this far (action units) from where "
+                                          "they were when the tag last moved by that floor, while it has not moved since, "
+                                          "the run stops, at any time of the run: a tag come loose, an object pinned (0: never)",
+                                          ge=0)
 
     def __post_init__(self):
         if self.frozen_frames == 1:
