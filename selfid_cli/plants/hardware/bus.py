@@ -194,7 +194,9 @@ class DynamixelBus:
         return int(round(self.cfg.force_limit * t.torque_limit_max))
 
     def configure(self, limits: dict[int, tuple[int, int]]) -> None:
-        """Torque off, write the EEPROM settings (mode, limits), then torque on.
+        """Torque off, write the EEPROM settings (mode, limits; each read back), then the RAM
+        ones (profile velocity, goal current or torque limit). Torque stays off: the plant turns
+        it on (``HardwarePlant._torque_on``) once the goals are the present positions.
 
         ``limits``: id -> (lowest, highest) goal in ticks, the calibrated range; on Protocol 2.0
         they go into the servo's own position limits too, so it refuses anything outside.
