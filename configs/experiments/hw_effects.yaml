@@ -1,8 +1,9 @@
 # Each effect of the hardware profile, measured: the hardware profile with one effect switched off
 # (no-X, leave-one-out) and the ideal hand with only that effect (only-X, add-one; effect 7,
 # step_end, included), beside the full profile and the ideal hand; both variants, 20 initial
-# actions, 5 objects x 4 trajectories x 1 seed = 20 traces a row (560 cells, about 10 minutes on a
-# 2-core machine; the issue's 3 seeds: `repeats: 3`, about an hour: the paper variant's cells are slow).
+# actions, 5 objects x 4 trajectories x 3 seeds = 60 traces a row, as the issue asked (1680 cells,
+# 48 minutes on a 2-core machine: the paper variant's stalled cells are most of it; `repeats: 1`,
+# 20 traces a row, takes about 10 minutes).
 name: hw_effects
 description: contribution of each effect of the hardware profile, leave-one-out and add-one
 out: runs/hw_effects
@@ -29,4 +30,4 @@ grid:
   trajectory: [triangle, square, pi, spiral]
   initial: [20]
   sigma: [0.1]
-  repeats: 1
+  repeats: 3
