@@ -99,3 +99,20 @@ def test_forgetting_recovers_from_a_plant_that_changes_mid_run():
     assert forgot.state.status == "finished"
     # the old points contradict the new map: without forgetting the model mixes both
     assert np.mean(err_forgot) < np.mean(err_kept)
+
+
+def test_damped_least_squares_survives_a_huge_rank_one_model():
+    # a windowed affine fit on nearly collinear controls: J J^T + damping I is singular to
+    # rounding (the damping is lost beside 1e20); the solve raised LinAlgError and ended the run
+    from selfid_cli.core.controllers import _dls
+    J = np.array([[1e10, 1e10], [1e10, 1e10]])
+    e = np.array([0.3, -0.1])
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(J @ J.T + 0.02 * np.eye(2), e)
+    u = _dls(J, e, 0.02)
+    assert np.all(np.isfinite(u))
+    A = np.vstack([J, np.sqrt(0.02) * np.eye(2)])  # the minimum of |J u - e|^2 + damping |u|^2
+    assert np.allclose(u, np.linalg.lstsq(A, np.r_[e, 0.0, 0.0], rcond=None)[0])
+    # a well-posed model keeps the normal equations' numbers, bit for bit
+    J2 = np.array([[0.3, -0.2], [0.25, 0.35]])
+    assert _dls(J2, e, 0.02).tolist() == (J2.T @ np.linalg.solve(J2 @ J2.T + 0.02 * np.eye(2), e)).tolist()

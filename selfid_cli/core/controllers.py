@@ -89,8 +89,19 @@ class MPCController:
 
 
 def _dls(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
-    """Damped least squares: argmin |J u - e|^2 + damping |u|^2."""
-    return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(J)), e)
+    """Damped least squares: argmin |J u - e|^2 + damping |u|^2.
+
+    The normal equations, J^T (J J^T + damping I)^-1 e, unless their matrix is singular to
+    rounding: a model fitted on nearly collinear controls can be huge and of rank one, so that
+    the damping is lost beside J J^T (the jacobian baseline on the paper's exploration, on the
+    hardware profile, 5 of 1600 cells of the peers_full sweep). Then the same minimum from the
+    stacked system [J; sqrt(damping) I] u = [e; 0], by SVD, which does not fail."""
+    try:
+        return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(J)), e)
+    except np.linalg.LinAlgError:
+        n = J.shape[1]
+        A = np.vstack([J, np.sqrt(damping) * np.eye(n)])
+        return np.linalg.lstsq(A, np.concatenate([e, np.zeros(n)]), rcond=None)[0]
 
 
 class _LinearController:
