@@ -151,7 +151,8 @@ def run_cell(cell: Cell, exp: Experiment, parent: int | None = None, sweep: str 
                 "seconds": time.perf_counter() - t0}
     except Exception as exc:  # a broken cell must not stop the sweep
         return {**base, "status": "error", "reason": f"{type(exc).__name__}: {exc}",
-                "traceback": traceback.format_exc(limit=3), "skipped": False, "seconds": time.perf_counter() - t0}
+                # the innermost frames: where it broke (a positive limit kept the sweep's own)
+                "traceback": traceback.format_exc(limit=-6), "skipped": False, "seconds": time.perf_counter() - t0}
 
 
 def _plan(cell: Cell, exp: Experiment):

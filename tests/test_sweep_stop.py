@@ -112,8 +112,15 @@ def test_a_sweep_whose_cells_cannot_run_exits_1(toy, tmp_path, cli, monkeypatch)
     exp.write_text(exp.read_text().replace("n_jobs: 2", "n_jobs: 1"))  # in this process
 
     def broken(cell, experiment):
-        raise RuntimeError(f"cell {cell.name} cannot be planned")
+        def deeper(n):  # raised some frames down, as a bug in the core would be
+            if n == 0:
+                raise RuntimeError(f"cell {cell.name} cannot be planned")
+            return deeper(n - 1)
+        return deeper(4)
     monkeypatch.setattr(sweep, "_plan", broken)
     code, out, err = cli("sweep", exp, "-q")
     assert code == 1, out + err
     assert out.count("error in ") == 3 and "cannot be planned" in out
+    # sweep.json keeps where each broke: the innermost frames, down to the raise
+    results = json.loads((tmp_path / "out" / "sweep.json").read_text())["results"]
+    assert all("in broken" in r["traceback"] and 'raise RuntimeError(f"cell' in r["traceback"] for r in results)
