@@ -132,21 +132,23 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
-    if _DEFERRED.depth:  # the rename is made durable at the end of the block (or by sync_folder)
-        _DEFERRED.folders[path.parent] = None
+    _entry_durable(path.parent)  # the rename
+
+
+def _entry_durable(folder: Path) -> None:
+    """Make a new entry of ``folder`` durable: at the end of the deferred block (or by
+    ``sync_folder``) inside ``folder_syncs_deferred``, else now."""
+    if _DEFERRED.depth:
+        _DEFERRED.folders[folder] = None
     else:
-        _fsync_folder(path.parent)
+        _fsync_folder(folder)
 
 
 def made_in_place(path: Path | str) -> None:
     """``path`` was created where it is, not renamed into place (a log written as the run goes),
     and its contents fsynced: make its folder's entry for it durable, at the end of the deferred
     block (``folder_syncs_deferred``) or now."""
-    folder = Path(path).parent
-    if _DEFERRED.depth:
-        _DEFERRED.folders[folder] = None
-    else:
-        _fsync_folder(folder)
+    _entry_durable(Path(path).parent)
 
 
 def atomic_write_json(path: Path, obj: Any) -> None:
