@@ -29,7 +29,7 @@ from selfid_cli.plants.sim.camera import Rig, SimCamera
 from selfid_cli.plants.sim.config import SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
-from selfid_cli.plants.sim.profile import Event
+from selfid_cli.plants.sim.profile import EFFECT_NAMES, Event
 from selfid_cli.plants.sim.servo import ServoPlay
 
 FINGER_NAMES = ("finger A (the two coupled fingers)", "finger B (the thumb)")
@@ -336,8 +336,7 @@ class SimPlant(PlantBase):
                            force_limits=self.force_limits(), settle_steps=self.last_settle_steps,
                            grasp_margin=self.grasp_margin(),
                            detail={"touching": list(touch), "profile": self.cfg.profile, "steps": self._steps,
-                                   "effects": [e for e in ("camera", "calibration", "servo", "friction", "regrasp", "step_end")
-                                               if self.cfg.on(e)],
+                                   "effects": [e for e in EFFECT_NAMES if self.cfg.on(e)],
                                    **({"camera_frames": self._camera.frames, "camera_sightings": self._camera.sightings}
                                       if self._camera else {})})
 

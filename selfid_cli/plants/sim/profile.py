@@ -9,6 +9,8 @@ profile". Units are in the field names.
 
 from __future__ import annotations
 
+import dataclasses
+
 from selfid_cli.core.params import ParamError, param, params
 
 
@@ -105,6 +107,10 @@ class Effects:
     friction: FrictionEffect = param(default_factory=FrictionEffect, help="4. tendon and joint friction")
     regrasp: RegraspEffect = param(default_factory=RegraspEffect, help="5. a new grasp each run")
     step_end: StepEndEffect = param(default_factory=StepEndEffect, help="7. a step ends as on the hand: the servos stop, the camera looks")
+
+
+# the effects' names, in their order (effect 6, scripted events, is ``sim.events``, not a switch)
+EFFECT_NAMES = tuple(f.name for f in dataclasses.fields(Effects))
 
 
 @params
