@@ -81,7 +81,7 @@ def main() -> None:
             print(f"{name:24s} {statistics.median(t):9.3f} {min(t):7.3f} {statistics.median(t) / base:9.1f}")
         fresh()
         probe = subprocess.run([sys.executable, "-c",
-                                "import sys; from selfid_cli.cli import main\n"
+                                "import sys; from selfid_cli.cli.main import main\n"
                                 "try:\n    main(['trace', 'square', '-s', sys.argv[1], '-q'])\n"
                                 "except SystemExit:\n    pass\n"
                                 "print('sklearn' in sys.modules)", str(session)],

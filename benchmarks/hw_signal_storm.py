@@ -32,12 +32,12 @@ TORQUE_ENABLE = 64  # XM430 control table address
 
 def selfid(latency_timer: int, *args: str, **kw) -> subprocess.Popen:
     code = (f"import sys, dynamixel_sdk.port_handler as ph; ph.LATENCY_TIMER = {latency_timer}; "
-            "from selfid_cli.cli import main; main(sys.argv[1:])")
+            "from selfid_cli.cli.main import main; main(sys.argv[1:])")
     return subprocess.Popen([sys.executable, "-c", code, *args], text=True, **kw)
 
 
 def controls_logged(log: Path) -> int:
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.writer import read_log
     try:
         return len(read_log(log).get("control", [])) if log.exists() else 0
     except Exception:  # being written
@@ -69,7 +69,7 @@ def torqued(port: str, latency_timer: int) -> list[int]:
 
 
 def trial(k: int, burst: list[int], tmp: Path, run_cfg: Path, port: str, latency_timer: int) -> dict:
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.writer import read_log
     session = tmp / f"s{k:03d}"
     proc = selfid(latency_timer, "explore", "--session", str(session), "--initial", "200", "--config",
                   str(run_cfg), "-q", stdout=subprocess.PIPE, stderr=subprocess.PIPE)

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from selfid_cli.journal import JOURNAL, read_points
-from selfid_cli.mcaplog import read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.writer import read_log
+from selfid_cli.store.journal import JOURNAL, read_points
+from selfid_cli.store.session import Session
 
 
 def _lines(path: Path) -> int:

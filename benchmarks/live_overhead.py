@@ -28,9 +28,9 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
-from selfid_cli import app
-from selfid_cli.livestream import LiveStream
-from selfid_cli.mcaplog import read_log
+from selfid_cli.logs.live import LiveStream
+from selfid_cli.logs.writer import read_log
+from selfid_cli.runs import plan as app
 
 
 class Timed:

@@ -29,7 +29,7 @@ import os
 
 import numpy as np
 
-from selfid_cli.mcaplog import read_log
+from selfid_cli.logs.writer import read_log
 from selfid_cli.plants.hardware.config import TrackerConfig
 from selfid_cli.plants.hardware.plant import MotionWatch
 

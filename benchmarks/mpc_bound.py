@@ -32,11 +32,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this checkout
 
 import numpy as np  # noqa: E402
 
-from selfid_cli.config import VARIANTS  # noqa: E402
+from selfid_cli.config.run import VARIANTS  # noqa: E402
 from selfid_cli.core.model import Dataset, ManipulationModel  # noqa: E402
 from selfid_cli.core.mpc import MPCParams, mpc_step  # noqa: E402
 from selfid_cli.core.trajectory import segment_waypoints  # noqa: E402
-from selfid_cli.threads import one_thread  # noqa: E402
+from selfid_cli.runs.threads import one_thread  # noqa: E402
 
 A = np.array([[0.3, -0.2], [0.25, 0.35]])
 

@@ -69,8 +69,8 @@ def time_mpc(model, repeats: int, params: MPCParams) -> np.ndarray:
 def trace_shares(n_traces: int) -> None:
     import tempfile
 
-    from selfid_cli import app
-    from selfid_cli.config import load_run_config
+    from selfid_cli.config.run import load_run_config
+    from selfid_cli.runs import plan as app
 
     cfg = load_run_config()
     tot = {"mpc": 0.0, "fit": 0.0, "plant": 0.0, "wall": 0.0}

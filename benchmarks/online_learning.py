@@ -21,13 +21,13 @@ import time
 
 import numpy as np
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.gpfit import kernel_object
 from selfid_cli.core.model import Dataset, GPMap, ManipulationModel
 from selfid_cli.core.mpc import mpc_step
 from selfid_cli.core.online import LearningParams, OnlineLearner
 from selfid_cli.core.trajectory import segment_waypoints
-from selfid_cli.threads import one_thread
+from selfid_cli.runs.threads import one_thread
 
 A = np.array([[0.3, -0.2], [0.25, 0.35]])
 

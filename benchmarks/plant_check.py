@@ -17,8 +17,8 @@ import time
 import numpy as np
 from joblib import Parallel, delayed
 
-from selfid_cli.plantcheck import random_walk
-from selfid_cli.plantcheck_cli import check, required_box
+from selfid_cli.cli.plantcheck import check, required_box
+from selfid_cli.experiments.plantcheck import random_walk
 from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant

@@ -15,7 +15,7 @@ import dataclasses
 
 import numpy as np
 
-from selfid_cli import plantcheck as pc
+from selfid_cli.experiments import plantcheck as pc
 from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant

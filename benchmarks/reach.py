@@ -12,8 +12,8 @@ import argparse
 import numpy as np
 from joblib import Parallel, delayed
 
-from selfid_cli.plantcheck import scan_rays
-from selfid_cli.plantcheck_cli import reach_line
+from selfid_cli.cli.plantcheck import reach_line
+from selfid_cli.experiments.plantcheck import scan_rays
 from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant

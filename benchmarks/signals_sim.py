@@ -22,10 +22,10 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from selfid_cli.journal import JOURNAL
-from selfid_cli.logread import LogError
-from selfid_cli.mcaplog import read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.reader import LogError
+from selfid_cli.logs.writer import read_log
+from selfid_cli.store.journal import JOURNAL
+from selfid_cli.store.session import Session
 
 
 def _lines(path: Path) -> int:

@@ -31,8 +31,8 @@ def cell(out: str, profile: str, obj: str, seed: int, trajectory: str, resume: b
     With ``resume`` a session whose two traces both ran to their end is kept as it is."""
     from threadpoolctl import threadpool_limits
 
-    from selfid_cli import app
     from selfid_cli.report.runs import load_run
+    from selfid_cli.runs import plan as app
     session = Path(out) / profile / f"{obj}-s{seed}"
     logs = sorted((session / "runs").glob("*-trace.mcap")) if session.exists() else []
     if resume and len(logs) == 2:

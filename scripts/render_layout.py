@@ -20,7 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from selfid_cli.mcaplog import CHANNELS, iter_log  # noqa: E402
+from selfid_cli.logs.writer import CHANNELS, iter_log  # noqa: E402
 
 _TOKEN = re.compile(r"\.([A-Za-z_][A-Za-z0-9_]*)|\[(\d+|:)\]")
 _LEVEL = {1: ("DEBUG", "#888888"), 2: ("INFO", "#333333"), 3: ("WARN", "#b8860b"), 4: ("ERROR", "#c0392b")}

@@ -1,3 +1,3 @@
-from selfid_cli.cli import main
+from selfid_cli.cli.main import main
 
 main()

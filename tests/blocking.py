@@ -30,7 +30,7 @@ def toy_config(tmp_path: Path, block_after: int = 0, name: str = "toy.yaml") -> 
 
 def start(args: list, marker: Path, timeout: float = 300) -> subprocess.Popen:
     """`selfid ARGS...` in a subprocess, returned once its plant waits (the marker holds its pid)."""
-    proc = subprocess.Popen([sys.executable, "-c", "import toybackend; from selfid_cli.cli import main; main()",
+    proc = subprocess.Popen([sys.executable, "-c", "import toybackend; from selfid_cli.cli.main import main; main()",
                              *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env(), text=True)
     deadline = time.time() + timeout
     while not (marker.exists() and marker.read_text()) and proc.poll() is None and time.time() < deadline:

@@ -4,7 +4,7 @@ import signal
 import numpy as np
 import pytest
 
-from selfid_cli.signals import STOP_SIGNALS
+from selfid_cli.runs.signals import STOP_SIGNALS
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -13,7 +13,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 def one_blas_thread():
     """As every selfid command does (cli.main): small matrices lose to BLAS threads, and the
     libraries loaded later (scipy's BLAS, sklearn's OpenMP) must get one thread too."""
-    from selfid_cli.threads import one_thread
+    from selfid_cli.runs.threads import one_thread
     with one_thread():
         yield
 
@@ -26,7 +26,7 @@ def rng():
 @pytest.fixture
 def cli(capsys):
     """Run `selfid ARGS...` in this process: (exit code, stdout, stderr)."""
-    from selfid_cli.cli import main
+    from selfid_cli.cli.main import main
 
     def run(*args):
         handlers = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}

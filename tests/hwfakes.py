@@ -52,7 +52,7 @@ def released(emu) -> bool:
 def selfid_process(*args: str, **kw) -> subprocess.Popen:
     """`selfid ARGS` in a subprocess with the tests' SDK reply timeout."""
     code = (f"import sys, dynamixel_sdk.port_handler as ph; ph.LATENCY_TIMER = {LATENCY_TIMER}; "
-            "from selfid_cli.cli import main; main(sys.argv[1:])")
+            "from selfid_cli.cli.main import main; main(sys.argv[1:])")
     return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ}, **kw)
 
@@ -70,7 +70,7 @@ def tag_frames(folder, count: int = 400):
 
 
 def controls_logged(log) -> int:
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.writer import read_log
     try:
         return len(read_log(log).get("control", [])) if log.exists() else 0
     except Exception:  # being written: not yet readable

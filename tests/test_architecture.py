@@ -18,6 +18,15 @@ def _imports(tree):
             yield node.module or ""
 
 
+def _imported_names(tree):
+    """Every module or module member imported: `from a import b` gives a.b."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            yield from (f"{node.module}.{a.name}" for a in node.names)
+
+
 def test_core_imports_only_the_core_numpy_scipy_sklearn_and_pure_stdlib():
     # nothing from plants/, session, logs, report, sweep or the CLI: the plant is reached
     # through the port in core/plant.py only
@@ -41,13 +50,22 @@ def test_the_plant_port_needs_only_numpy():
 
 
 def test_plants_do_not_reach_into_the_app():
-    # backends know the core's port and their own settings, never sessions, logs or commands
+    # backends know the core's port, their own settings and the stop-signal flag (a torque-off
+    # must not be cut by a signal), never sessions, logs, runs, experiments or commands
     for path in (PKG / "plants").rglob("*.py"):
-        for name in _imports(ast.parse(path.read_text())):
-            for edge in ("selfid_cli.app", "selfid_cli.cli", "selfid_cli.session", "selfid_cli.mcaplog",
-                         "selfid_cli.lifecycle", "selfid_cli.sweep", "selfid_cli.report"):
+        for name in _imported_names(ast.parse(path.read_text())):
+            if name == "selfid_cli.runs.signals":
+                continue
+            for edge in ("selfid_cli.runs", "selfid_cli.cli", "selfid_cli.store", "selfid_cli.logs",
+                         "selfid_cli.experiments", "selfid_cli.report"):
                 assert not name.startswith(edge), f"{path.relative_to(PKG)} imports {name}"
 
+
+def test_the_top_of_the_package_holds_only_its_packages():
+    # every module has a home that says its role (docs/architecture.md): the top keeps only the
+    # package marker, the entry point and the one error vocabulary every layer shares
+    top = {p.name for p in PKG.glob("*.py")}
+    assert top <= {"__init__.py", "__main__.py", "errors.py", "api.py"}, sorted(top)
 
 
 def test_no_module_over_400_lines():

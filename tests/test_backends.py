@@ -4,8 +4,8 @@ through the CLI like the shipped ones."""
 import ast
 from pathlib import Path
 
-from selfid_cli.mcaplog import read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.writer import read_log
+from selfid_cli.store.session import Session
 
 ROOT = Path(__file__).resolve().parent.parent
 

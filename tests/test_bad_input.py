@@ -9,7 +9,7 @@ import blocking
 import joblib
 import pytest
 
-from selfid_cli import storage
+from selfid_cli.store import durable as storage
 
 
 def _snapshot(folder: Path) -> dict:

@@ -8,8 +8,8 @@ import blocking
 import pytest
 from mcap.reader import make_reader
 
-from selfid_cli.mcaplog import read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.writer import read_log
+from selfid_cli.store.session import Session
 
 LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
 

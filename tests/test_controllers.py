@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fakes import LinearPlant
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.controllers import CONTROLLER_KINDS, BroydenController, ControllerParams
 from selfid_cli.core.loop import Runner
 from selfid_cli.core.records import ControlRecord

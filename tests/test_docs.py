@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.loop import AlgorithmParams
 from selfid_cli.plants.sim.config import SimConfig
 

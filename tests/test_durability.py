@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from selfid_cli import storage
-from selfid_cli.journal import JOURNAL, read_points
-from selfid_cli.mcaplog import read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.writer import read_log
+from selfid_cli.store import durable as storage
+from selfid_cli.store.journal import JOURNAL, read_points
+from selfid_cli.store.session import Session
 
 
 def _actions_in_log(path, phases=("explore", "adapt")) -> int:
@@ -146,10 +146,10 @@ def test_a_full_disk_is_one_line_and_never_finished(toy, tmp_path, cli, monkeypa
         monkeypatch.setattr(os, "write", lambda fd, data: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left on device"))
                             if data.startswith(b'{"run"') else real_write(fd, data))
     elif failing == "log":
-        from selfid_cli.mcaplog import McapLog
+        from selfid_cli.logs.writer import McapLog
         monkeypatch.setattr(McapLog, "flush", lambda self: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left on device")))
     else:
-        monkeypatch.setattr("selfid_cli.session.atomic_write_bytes", _full(failing))
+        monkeypatch.setattr("selfid_cli.store.session.atomic_write_bytes", _full(failing))
     code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "4", "-q")
     monkeypatch.undo()
     lines = [x for x in err.splitlines() if x.strip()]
@@ -218,7 +218,7 @@ def test_a_signal_while_the_process_exits_after_a_finished_run_exits_like_a_stop
             "def wait():\n"
             "    print('EXITING', flush=True); sys.stdin.readline()\n"
             "atexit.register(wait)\n"
-            "from selfid_cli.cli import main; main()\n")
+            "from selfid_cli.cli.main import main; main()\n")
     proc = subprocess.Popen([sys.executable, "-c", hook, "explore", "--session", str(s), "--config", str(cfg),
                              "--initial", "6", "-q"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env=blocking.env(), text=True)

@@ -1,4 +1,4 @@
-"""A power loss at any moment of a run leaves a session that loads (selfid_cli/storage.py,
+"""A power loss at any moment of a run leaves a session that loads (selfid_cli/store/durable.py,
 session.py): every file whole in its old or its new version, every artifact the manifest lists
 matching its recorded or pending hash, the journal holding the points the dataset counts; and
 at the end of a command all of it on disk. Checked on the file operations a run makes (fsyncs
@@ -15,7 +15,7 @@ from pathlib import Path
 import blocking
 import pytest
 
-from selfid_cli.journal import JOURNAL
+from selfid_cli.store.journal import JOURNAL
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="names open files through /proc")
 
@@ -123,7 +123,7 @@ def test_a_power_loss_anywhere_in_two_runs_leaves_a_session_that_loads(toy, tmp_
 
 
 def test_outside_a_command_run_each_atomic_write_syncs_its_folder(tmp_path, monkeypatch):
-    from selfid_cli import storage
+    from selfid_cli.store import durable as storage
     rec = Recorder(monkeypatch)
     storage.atomic_write_bytes(tmp_path / "a", b"1")
     assert [e[0] for e in rec.events] == ["fsync", "rename", "dir"]

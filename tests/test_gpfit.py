@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.gpfit import kernel_object
 from selfid_cli.core.model import Dataset, GPMap, ManipulationModel, ModelParams
 

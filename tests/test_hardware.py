@@ -300,8 +300,8 @@ def test_explore_on_the_hardware_backend_end_to_end(tmp_path, emu, hw_session, c
     assert code == 0, out + err
     assert "backend hardware" in out and "6 exploratory" in out
     assert _released(emu)  # released at the end
-    from selfid_cli.mcaplog import read_log
-    from selfid_cli.session import Session
+    from selfid_cli.logs.writer import read_log
+    from selfid_cli.store.session import Session
     s = Session.open(tmp_path / "s")
     data = read_log(s.path / s.manifest["runs"][-1]["log"])
     assert len(data["control"]) == 6 and len(data["observation"]) == 7
@@ -410,7 +410,7 @@ def test_explore_stops_when_the_tag_does_not_move(tmp_path, emu, hw_session, cli
     status = [x for x in out.splitlines() if x.startswith("status")]
     expected = STILL["frozen"] if still == "frozen" else "the tag does not move with the servos"
     assert len(status) == 1 and "fault" in status[0] and expected in status[0], out
-    from selfid_cli.session import Session
+    from selfid_cli.store.session import Session
     assert len(Session.open(tmp_path / "s").load_dataset() or ()) < 12  # stopped early, not after all 12
     assert _released(emu)
 
@@ -533,8 +533,8 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
 
     import cv2
 
-    from selfid_cli.logread import LogError
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.reader import LogError
+    from selfid_cli.logs.writer import read_log
     frames = tmp_path / "frames"
     frames.mkdir()
     K6 = np.array([[600.0, 0, 320.0], [0, 600.0, 240.0], [0, 0, 1.0]])
@@ -548,7 +548,7 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
     run.write_text(f"backend: hardware\nhardware: {hw}\n")
     # `selfid explore` with the SDK's reply timeout as long as in the emu fixture (a loaded machine)
     selfid = ("import sys, dynamixel_sdk.port_handler as ph; ph.LATENCY_TIMER = 100; "
-              "from selfid_cli.cli import main; main(sys.argv[1:])")
+              "from selfid_cli.cli.main import main; main(sys.argv[1:])")
     proc = subprocess.Popen([sys.executable, "-c", selfid, "explore", "--session", str(tmp_path / "s"),
                              "--initial", "150", "--config", str(run), "-q"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ})

@@ -124,7 +124,7 @@ def test_a_burst_of_signals_releases_every_servo_and_finishes_the_log(tmp_path, 
     import signal
     import time
 
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.writer import read_log
     proc, log = _explore_process(tmp_path, emu)
     for name in burst:  # the burst itself: 10 ms apart, as a hand on Ctrl-C (not a synchronisation)
         proc.send_signal(getattr(signal, name))
@@ -201,7 +201,7 @@ def test_a_silent_servo_is_named_once_and_the_budget_bounds_the_step(hwcfg, emu)
 
 # -- one owner per port (issue 12, item 3) --------------------------------------------------------
 def test_a_second_command_on_the_port_is_refused_naming_the_first(tmp_path, emu, cli):
-    from selfid_cli.mcaplog import read_log
+    from selfid_cli.logs.writer import read_log
     run = _run_config(tmp_path, emu, count=100)
     first, log = _start_explore(tmp_path, emu, run, "a", 12, 2)
     code, out, err = cli("explore", "--session", tmp_path / "b", "--initial", "4", "--config", run, "-q")

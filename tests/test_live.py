@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from selfid_cli import app as core_app
 from selfid_cli.core.records import ControlRecord, Phase
-from selfid_cli.mcaplog import CHANNELS, iter_log, read_log
-from selfid_cli.session import Session
+from selfid_cli.logs.writer import CHANNELS, iter_log, read_log
+from selfid_cli.runs import plan as core_app
+from selfid_cli.store.session import Session
 
 LINE = "keypoints:\n  - [1.5, 0.0]\n  - [1.5, 1.5]\n"
 ROOT = Path(__file__).resolve().parent.parent
@@ -130,7 +130,7 @@ def _nothing(topics):
 def live():
     pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
     pytest.importorskip("websockets")
-    from selfid_cli.livestream import LiveStream
+    from selfid_cli.logs.live import LiveStream
     with LiveStream(0, backlog=100_000) as stream:  # a backlog the whole run fits in: no drops
         yield stream
 

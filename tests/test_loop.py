@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fakes import LinearPlant
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.loop import Runner, split_initial
 from selfid_cli.core.records import ControlRecord, EventRecord, ReferenceRecord
 from selfid_cli.core.trajectory import Trajectory

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from selfid_cli.report.runs import longest_repeat, run_info
-from selfid_cli.runinfo import RunInfo
+from selfid_cli.runs.runinfo import RunInfo
 
 CONFIG = {"algorithm": {"mpc": {"sigma": 0.3}}}
 

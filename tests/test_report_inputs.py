@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfid_cli.cli import main
+from selfid_cli.cli.main import main
 from selfid_cli.report import load_runs, summary_rows
 from selfid_cli.report.tables import summary_markdown
 

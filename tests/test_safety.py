@@ -10,7 +10,7 @@ from selfid_cli.core.trajectory import Trajectory, first_outside, inside_polygon
 from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant
-from selfid_cli.session import Session
+from selfid_cli.store.session import Session
 
 SIDEWAYS_AT_9 = [[0, 3], [0, 6], [0, 9], [4, 9], [8, 9], [12, 9], [16, 9], [12, 9], [8, 9], [4, 9], [0, 9]]
 
@@ -26,11 +26,11 @@ def test_inside_polygon_and_the_first_point_outside():
 
 
 def test_every_shipped_trajectory_fits_every_shipped_object():
-    from selfid_cli.app import check_trajectory
-    from selfid_cli.config import load_run_config
+    from selfid_cli.config.resources import shipped_names
+    from selfid_cli.config.run import load_run_config
+    from selfid_cli.config.trajectory_file import load_trajectory
     from selfid_cli.plants import registry
-    from selfid_cli.resources import shipped_names
-    from selfid_cli.trajectory_file import load_trajectory
+    from selfid_cli.runs.plan import check_trajectory
     cfg = load_run_config()
     for o in shipped_names("objects"):
         ref = registry.get("sim").check_object(cfg.plant, o)

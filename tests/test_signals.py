@@ -1,4 +1,4 @@
-"""Stop signals by a flag (selfid_cli.signals): the first raises, later ones are ignored, and a
+"""Stop signals by a flag (selfid_cli.runs.signals): the first raises, later ones are ignored, and a
 critical section is never cut short. Signals are raised in this thread (signal.raise_signal:
 delivered before it returns), so nothing here depends on timing."""
 
@@ -6,7 +6,7 @@ import signal
 
 import pytest
 
-from selfid_cli import signals
+from selfid_cli.runs import signals
 
 
 def test_the_first_signal_raises_and_the_rest_of_the_burst_is_ignored():

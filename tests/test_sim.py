@@ -3,10 +3,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from selfid_cli import plantcheck as pc
+from selfid_cli.cli.plantcheck import required_box
 from selfid_cli.core.plant import GraspLost, Plant
 from selfid_cli.errors import ConfigError, UserError
-from selfid_cli.plantcheck_cli import required_box
+from selfid_cli.experiments import plantcheck as pc
 from selfid_cli.plants.sim.config import load_sim_config
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant

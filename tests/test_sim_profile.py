@@ -82,7 +82,7 @@ def test_servo_backlash_and_deadband_swallow_a_small_reversal(base):
 
 
 def test_friction_makes_the_fingers_hysteretic(base):
-    from selfid_cli import plantcheck as pc
+    from selfid_cli.experiments import plantcheck as pc
     assert pc.hysteresis(plant(only(base)), 2.0).max() < 0.05
     p = plant(only(base, "friction"))
     assert p.model.tendon_frictionloss.min() > 0 and p.model.dof_frictionloss.max() > 0

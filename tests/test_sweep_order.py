@@ -1,10 +1,10 @@
-"""A sweep starts its longest cells first (selfid_cli/experiment.py: estimated_seconds,
+"""A sweep starts its longest cells first (selfid_cli/experiments/spec.py: estimated_seconds,
 longest_first), and still reports its cells in the grid's order."""
 
 import json
 
-from selfid_cli import sweep
-from selfid_cli.experiment import Cell, cell_estimates, cells, estimated_seconds, load_experiment, longest_first
+from selfid_cli.experiments import sweep
+from selfid_cli.experiments.spec import Cell, cell_estimates, cells, estimated_seconds, load_experiment, longest_first
 
 
 def _cell(name, variant="default", trajectory="square", initial=20, kind="trace"):

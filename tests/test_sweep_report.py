@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfid_cli.cli import main
+from selfid_cli.cli.main import main
 from selfid_cli.core.records import Phase, RunStatus
-from selfid_cli.mcaplog import read_log
+from selfid_cli.logs.writer import read_log
 from selfid_cli.report import load_run, load_runs, summary_rows
 from selfid_cli.report.figures.initial_actions import fig_initial
 from selfid_cli.report.figures.overlays import fig_overlays

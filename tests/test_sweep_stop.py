@@ -13,7 +13,7 @@ from pathlib import Path
 import blocking
 import pytest
 
-from selfid_cli.session import Session, pid_alive
+from selfid_cli.store.session import Session, pid_alive
 
 
 def _sweep_files(tmp_path: Path, block_after: int) -> tuple[Path, Path]:
@@ -93,7 +93,7 @@ def test_a_stopped_sweep_records_its_cells_in_flight_as_interrupted(tmp_path, si
         cell = Path(r["info"]["session"])
         run = Session.last_run(cell)
         assert run["status"] == "interrupted", run
-        from selfid_cli.mcaplog import read_log
+        from selfid_cli.logs.writer import read_log
         assert read_log(cell / run["log"])["summary"][0]["status"] == "interrupted"  # the log was finished
     summary = json.loads((tmp_path / "out" / "sweep.json").read_text())
     assert summary["stopped_by"] == signal.Signals(sig).name.replace("SIGINT", "Ctrl-C")
@@ -107,7 +107,7 @@ def test_a_stopped_sweep_records_its_cells_in_flight_as_interrupted(tmp_path, si
 
 
 def test_a_sweep_whose_cells_cannot_run_exits_1(toy, tmp_path, cli, monkeypatch):
-    from selfid_cli import sweep
+    from selfid_cli.experiments import sweep
     exp, _ = _sweep_files(tmp_path, block_after=0)
     exp.write_text(exp.read_text().replace("n_jobs: 2", "n_jobs: 1"))  # in this process
 

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
+from selfid_cli.config.resources import shipped_names
+from selfid_cli.config.trajectory_file import load_trajectory
 from selfid_cli.core.trajectory import Trajectory, manipulation_error, nearest_waypoint, segment_waypoints
 from selfid_cli.errors import ConfigError, UserError
-from selfid_cli.resources import shipped_names
-from selfid_cli.trajectory_file import load_trajectory
 
 SIZES = {"triangle": (8.0, 8 * np.sqrt(3) / 2), "square": (6.0, 6.0), "pi": (8.0, 6.0), "spiral": (6.0, 6.0)}
 

@@ -2,9 +2,9 @@ from typing import Literal
 
 import pytest
 
+from selfid_cli.config.typedyaml import build, load_yaml, parse_yaml
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import ConfigError
-from selfid_cli.typedyaml import build, load_yaml, parse_yaml
 
 
 @params
@@ -71,7 +71,7 @@ def test_missing_file_is_a_config_error(tmp_path):
 def test_parameters_are_checked_when_made_in_code_too():
     import dataclasses as dc
 
-    from selfid_cli.config import RunConfig
+    from selfid_cli.config.run import RunConfig
     from selfid_cli.core.mpc import MPCParams
     with pytest.raises(ParamError, match="Q: must be >= 1"):
         MPCParams(Q=0)
@@ -101,7 +101,7 @@ def test_the_fast_parser_reads_every_shipped_file_as_the_pure_python_one():
 
     import yaml
 
-    from selfid_cli.typedyaml import _FastLoader, _Loader, _parse
+    from selfid_cli.config.typedyaml import _FastLoader, _Loader, _parse
     if not yaml.__with_libyaml__:
         pytest.skip("this PyYAML has no libyaml: both are the pure-Python parser")
     root = Path(__file__).resolve().parents[1]

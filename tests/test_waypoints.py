@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from fakes import LinearPlant
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
+from selfid_cli.config.trajectory_file import load_trajectory
 from selfid_cli.core.loop import Runner
 from selfid_cli.core.records import EventRecord, ReferenceRecord
 from selfid_cli.core.trajectory import Trajectory, point_error
 from selfid_cli.errors import ConfigError, UserError
-from selfid_cli.mcaplog import read_log
-from selfid_cli.trajectory_file import load_trajectory
+from selfid_cli.logs.writer import read_log
 
 POINTS = Trajectory("pts", np.array([[2.0, 0.0], [2.0, 2.0], [-1.0, 1.5], [0.0, 0.0]]), mode="waypoints")
 BOX = (14.4, 12.8)

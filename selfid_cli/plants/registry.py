@@ -112,15 +112,15 @@ def get(name: str) -> Backend:
 
 def load_config_file(backend: Backend, name_or_path: str) -> Any:
     """A backend's settings from a file (a name in configs/ or a path)."""
-    from selfid_cli.resources import resolve
-    from selfid_cli.typedyaml import build, load_yaml
+    from selfid_cli.config.resources import resolve
+    from selfid_cli.config.typedyaml import build, load_yaml
     return build(backend.config_type, load_yaml(resolve("configs", name_or_path)))
 
 
 def load_section(backend: Backend, doc: Any, value: Any, path: tuple) -> Any:
     """A config file's section for ``backend``: a file name (its whole settings) or a mapping of
     overrides of its defaults."""
-    from selfid_cli.typedyaml import build
+    from selfid_cli.config.typedyaml import build
     if isinstance(value, str):
         try:
             return load_config_file(backend, value)

@@ -1,6 +1,6 @@
 """`selfid report RUNS... --out DIR`: the paper's figures and a summary table, from MCAP logs only.
 
-Every number comes from the logs (see selfid_cli.mcaplog): what a run was (/run), every control
+Every number comes from the logs (see selfid_cli.logs.writer): what a run was (/run), every control
 with its phase (/control), every POM observation (/observation), the reference and error at each
 MPC step (/reference) and the events. A log of a crashed run (no /summary, a torn tail) is still
 read up to its last complete step and reported, marked "incomplete"; a damaged one, or a file

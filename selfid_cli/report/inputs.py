@@ -20,7 +20,7 @@ from collections import Counter
 from pathlib import Path
 
 from selfid_cli.errors import UserError
-from selfid_cli.logread import LogError, scan_log
+from selfid_cli.logs.reader import LogError, scan_log
 from selfid_cli.report.runs import Run, load_run
 
 NO_EXPERIMENT = "(runs made by hand)"

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from selfid_cli.core.records import EventKind, Phase, RunStatus
-from selfid_cli.logread import LogScan, scan_log
+from selfid_cli.logs.reader import LogScan, scan_log
 from selfid_cli.report.metrics import StepErrors, step_errors
-from selfid_cli.runinfo import RunInfo
+from selfid_cli.runs.runinfo import RunInfo
 
 # Report labels beside the RunStatus values, for logs that do not say how the run ended.
 INCOMPLETE = "incomplete"   # no summary and no failure event: the log was cut short

@@ -117,7 +117,7 @@ class HardwareConfig:
 
 
 def load_hardware_config(name_or_path: str) -> HardwareConfig:
-    from selfid_cli.resources import resolve
-    from selfid_cli.typedyaml import build, load_yaml
+    from selfid_cli.config.resources import resolve
+    from selfid_cli.config.typedyaml import build, load_yaml
     path = resolve("configs", name_or_path)
     return build(HardwareConfig, load_yaml(path))

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import time
 
-from selfid_cli import signals
 from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware.config import BAUD_RATES
+from selfid_cli.runs import signals
 
 
 def parse_ids(text: str) -> list[int]:

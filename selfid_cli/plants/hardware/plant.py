@@ -27,7 +27,7 @@ frozen camera is caught before, by the tracker: identical frames.)
 
 Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
 context manager), SIGTERM and SIGHUP (``signals.Terminated``, exit 128 + signal, while the plant is open) and
-interpreter exit (atexit). Stop signals are handled by a flag (``selfid_cli.signals``): the first
+interpreter exit (atexit). Stop signals are handled by a flag (``selfid_cli.runs.signals``): the first
 raises, later ones are ignored, and none interrupts ``close``, which releases every servo (each
 tried twice, whatever is raised), frees a port left busy by an interrupted transaction, and ends
 with a broadcast torque-off.
@@ -42,12 +42,12 @@ import time
 
 import numpy as np
 
-from selfid_cli import signals
 from selfid_cli.core.plant import GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
 from selfid_cli.plants.hardware.tracker import TagTracker
+from selfid_cli.runs import signals
 
 _OPEN: set[HardwarePlant] = set()  # strong references: an unclosed plant is still released at exit
 
@@ -353,7 +353,7 @@ class HardwarePlant(PlantBase):
     def close(self) -> None:
         """Release torque on every servo, close the port and the camera. Safe to call twice.
 
-        A critical section (``selfid_cli.signals``): no stop signal cuts the release short, the
+        A critical section (``selfid_cli.runs.signals``): no stop signal cuts the release short, the
         first one that arrives meanwhile is raised once the servos are released, later ones are
         ignored. If the release fails the plant stays registered and atexit tries again.
         """

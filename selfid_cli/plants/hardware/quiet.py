@@ -32,7 +32,7 @@ import tempfile
 import threading
 from collections.abc import Iterator
 
-from selfid_cli import signals
+from selfid_cli.runs import signals
 
 # libapriltag's diagnostics that can come out of a detection (the strings in its shared library)
 LIBRARY_LINES = re.compile(rb"Error, more than one new minima found\.\n|WRN: Matrix is singular\.\n"

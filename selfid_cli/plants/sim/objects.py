@@ -22,9 +22,9 @@ from typing import Literal
 
 import numpy as np
 
+from selfid_cli.config.resources import resolve, shipped_dir
+from selfid_cli.config.typedyaml import build, load_yaml
 from selfid_cli.core.params import ParamError, param, params
-from selfid_cli.resources import resolve, shipped_dir
-from selfid_cli.typedyaml import build, load_yaml
 
 ShapeType = Literal["circle", "ellipse", "rounded_rectangle", "polygon"]
 MAX_SIZE_MM = 150.0  # the Model O's fingers close around objects of a few cm to ~10 cm

@@ -41,10 +41,9 @@ from pathlib import Path
 
 from joblib import Parallel, delayed, parallel_config
 
-from selfid_cli import signals
 from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import UserError
-from selfid_cli.experiment import (
+from selfid_cli.experiments.spec import (
     Cell,
     Experiment,
     cell_estimates,
@@ -54,9 +53,10 @@ from selfid_cli.experiment import (
     longest_first,
     variant_config,
 )
-from selfid_cli.lifecycle import execute
-from selfid_cli.session import Session
-from selfid_cli.storage import atomic_write_json, writing
+from selfid_cli.runs import signals
+from selfid_cli.runs.lifecycle import execute
+from selfid_cli.store.durable import atomic_write_json, writing
+from selfid_cli.store.session import Session
 
 __all__ = ["Cell", "Experiment", "cells", "load_experiment", "run_cell", "run_sweep", "summary_lines"]
 
@@ -159,7 +159,7 @@ def _plan(cell: Cell, exp: Experiment):
     """The RunPlan of a cell, its runs marked as the experiment's."""
     import dataclasses as dc
 
-    from selfid_cli import app
+    from selfid_cli.runs import plan as app
 
     folder = str(cell_folder(exp.out, cell))
     cfg = variant_config(exp, cell.variant, exp.config, condition=cell.condition)

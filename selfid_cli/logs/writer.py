@@ -17,13 +17,13 @@ Channels (JSON messages, jsonschema schemas)::
 
 The mapping from records to messages (``messages``), their encoding (``encode``) and the
 channels with their schemas (``CHANNELS``, ``schema_data``) are defined here once; a live
-stream (selfid_cli/livestream.py) is handed, as the log's mirror, the very bytes written to
+stream (selfid_cli/logs/live.py) is handed, as the log's mirror, the very bytes written to
 the file, with the same log time.
 
 Crash safety: the writer flushes (finishes the chunk in progress and writes it out) after every
 executed action's observation, so a killed process loses at most the step in flight. A file
 that was never finished has no summary section; ``read_log`` reads it record by record up to
-its torn tail, and tells such a file from a damaged one (selfid_cli.logread). A power loss is
+its torn tail, and tells such a file from a damaged one (selfid_cli.logs.reader). A power loss is
 another matter: the flushes hand the data to the operating system, not the disk (an fsync a
 step would cost milliseconds each); ``close`` fsyncs the finished file, and its folder's entry
 for it is made durable with the session's other files (storage.made_in_place), so a command
@@ -42,9 +42,10 @@ from typing import Any, Protocol
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from selfid_cli import signals, storage
 from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
-from selfid_cli.logread import scan_log
+from selfid_cli.logs.reader import scan_log
+from selfid_cli.runs import signals
+from selfid_cli.store import durable as storage
 
 _VEC = {"type": "array", "items": {"type": "number"}}
 _TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
@@ -223,7 +224,7 @@ class McapLog:
 def iter_log(path: str | Path) -> Iterator[tuple[str, int, dict]]:
     """(topic, log_time_ns, message) for every message in the file, in file order.
 
-    A non-seeking read of the records one after another (selfid_cli.logread): it works the same
+    A non-seeking read of the records one after another (selfid_cli.logs.reader): it works the same
     on finished files and on files of killed processes, where it stops at the torn tail (the
     step in flight); a damaged file raises ``LogError``.
     """

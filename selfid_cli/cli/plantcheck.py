@@ -1,16 +1,16 @@
-"""`selfid plant check`: run the checks of selfid_cli.plantcheck and print what they found."""
+"""`selfid plant check`: run the checks of selfid_cli.experiments.plantcheck and print what they found."""
 
 from __future__ import annotations
 
 import numpy as np
 from rich.console import Console
 
-from selfid_cli import plantcheck as pc
-from selfid_cli.config import load_run_config
+from selfid_cli.config.resources import shipped_names
+from selfid_cli.config.run import load_run_config
+from selfid_cli.config.trajectory_file import load_trajectory
 from selfid_cli.core.plant import Restorable
+from selfid_cli.experiments import plantcheck as pc
 from selfid_cli.plants import registry
-from selfid_cli.resources import shipped_names
-from selfid_cli.trajectory_file import load_trajectory
 
 
 def required_box(margin_mm: float = 1.0) -> tuple[float, float]:

@@ -1,8 +1,8 @@
-"""The `selfid` command line: parse, build from config, call selfid_cli.app, print.
+"""The `selfid` command line: parse, build from config, call selfid_cli.runs.plan, print.
 
 User mistakes (UserError, bad options) print one line ``selfid: error: ...`` and exit 2; a
 session file that cannot be written (StorageError) one line and exit 1. SIGINT, SIGTERM and SIGHUP
-stop a run cleanly (selfid_cli.signals) and exit 130, 143 and 129.
+stop a run cleanly (selfid_cli.runs.signals) and exit 130, 143 and 129.
 """
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ import sys
 import typer
 from rich.console import Console
 
-from selfid_cli import __version__, signals
+from selfid_cli import __version__
 from selfid_cli.errors import UserError
+from selfid_cli.runs import signals
 
 try:  # typer >= 0.17 vendors click
     from typer._click import exceptions as _click_exc
@@ -77,7 +78,7 @@ def _backend(value: str | None) -> str | None:
 
 def _finish(outcome) -> None:
     """Print the run's summary; exit 0 (finished), 1 (not finished), 128 + n (stopped by signal n)."""
-    from selfid_cli.progress import summary_lines
+    from selfid_cli.cli.progress import summary_lines
     with signals.deferred():  # a signal now would cut the summary of a run that is saved already
         for line in summary_lines(outcome):
             out.print(line)
@@ -103,7 +104,7 @@ def _at_least(name: str, value: int | None, low: int) -> None:
 
 
 def _with_progress(quiet: bool, fn):
-    from selfid_cli.progress import RunProgress
+    from selfid_cli.cli.progress import RunProgress
     with RunProgress(err, enabled=not quiet and err.is_terminal) as prog:
         return fn(prog)
 
@@ -114,7 +115,7 @@ def _run(quiet: bool, port: int | None, fn):
     (so that a bad input is still one line)."""
     if port is None:
         return _with_progress(quiet, lambda p: fn(p, None))
-    from selfid_cli.livestream import LiveStream
+    from selfid_cli.logs.live import LiveStream
     with LiveStream(port) as live:
         shown = False
 
@@ -144,7 +145,7 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
-    from selfid_cli import app as core_app
+    from selfid_cli.runs import plan as core_app
     outcome = _run(quiet, live, lambda p, lv: core_app.explore(session, obj, initial, config, variant,
                                                                  _backend(backend), seed, progress=p, live=lv))
     _finish(outcome)
@@ -166,7 +167,7 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     Uses the session's model; a session without one explores first (--initial actions). With
     --mode waypoints (or a waypoints file) it stops on each keypoint and records its final error.
     """
-    from selfid_cli import app as core_app
+    from selfid_cli.runs import plan as core_app
     outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
                                                                _backend(backend), seed, any_backend, progress=p,
                                                                create=create, force=force, live=lv, mode=mode,
@@ -185,7 +186,7 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
              live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
-    from selfid_cli import app as core_app
+    from selfid_cli.runs import plan as core_app
     outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
                                                                   _backend(backend), seed, any_backend, progress=p,
                                                                   force=force, live=lv, mode=mode, scale=scale,
@@ -227,7 +228,7 @@ def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped
     again on the next sweep); the workers end with the sweep, even one killed outright. Exit 1
     when a cell could not run (status error or failed).
     """
-    from selfid_cli import sweep as sweep_mod
+    from selfid_cli.experiments import sweep as sweep_mod
     if jobs != -1:
         _at_least("--jobs", jobs, 1)
     result = sweep_mod.run_sweep(experiment, jobs=jobs, console=err, progress=not quiet)
@@ -247,7 +248,7 @@ def plant_check(obj: str | None = typer.Option(None, "--object", "-o", help=f"Ob
                 verify: bool = typer.Option(True, "--verify/--no-verify", help="Drive to the box corners to confirm it."),
                 seed: int = SeedOpt, quiet: bool = QuietOpt) -> None:
     """Random walk and workspace scan: grasp held?, reachable box, sensitivity, step time."""
-    from selfid_cli import plantcheck_cli
+    from selfid_cli.cli import plantcheck as plantcheck_cli
     _at_least("--steps", steps, 1)
     _at_least("--rays", rays, 3)
     ok = plantcheck_cli.run(obj or "orange_cube", _backend(backend), config, steps, rays, verify, seed, out,
@@ -288,7 +289,7 @@ def _live_port_optional(args: list[str]) -> list[str]:
     """`--live` without a port number means the default port (typer has no optional option values)."""
     if "--live" not in args:
         return args
-    from selfid_cli.livestream import DEFAULT_PORT
+    from selfid_cli.logs.live import DEFAULT_PORT
     out: list[str] = []
     for i, a in enumerate(args):
         out.append(a)
@@ -303,9 +304,9 @@ def main(argv: list[str] | None = None) -> None:
     args = _live_port_optional(sys.argv[1:] if argv is None else list(argv))
     command = typer.main.get_command(app)
     try:
-        # one BLAS thread, also for the libraries loaded later (selfid_cli/threads.py); sweep
+        # one BLAS thread, also for the libraries loaded later (selfid_cli/runs/threads.py); sweep
         # workers run one thread too, so every cell computes the same as a command
-        from selfid_cli.threads import one_thread
+        from selfid_cli.runs.threads import one_thread
         # stop signals by a flag for the whole command: the first stops it, a burst cannot cut the
         # cleanup (torque off, the run saved) short
         try:

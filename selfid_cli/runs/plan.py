@@ -3,7 +3,7 @@
 Each command is two steps. ``plan_*`` checks every input -- configuration, object, trajectory,
 session, source model -- and returns a ``RunPlan``; a mistake raises ``UserError`` and nothing
 has been written. ``lifecycle.execute`` then runs the plan (session, lock, log, plant, runner,
-saving; see selfid_cli/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do both.
+saving; see selfid_cli/runs/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do both.
 """
 
 from __future__ import annotations
@@ -15,18 +15,18 @@ from typing import Any
 
 import numpy as np
 
-from selfid_cli import config as configmod
+from selfid_cli.config import run as configmod
+from selfid_cli.config.trajectory_file import check_scale, load_trajectory
 from selfid_cli.core.controllers import CONTROLLER_KINDS, ControllerKind
 from selfid_cli.core.loop import split_initial
 from selfid_cli.core.trajectory import Trajectory, first_outside
 from selfid_cli.errors import UserError
-from selfid_cli.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
-from selfid_cli.mcaplog import Mirror
+from selfid_cli.logs.writer import Mirror
 from selfid_cli.plants import registry
-from selfid_cli.runinfo import RunInfo
-from selfid_cli.session import Session
-from selfid_cli.storage import versions
-from selfid_cli.trajectory_file import check_scale, load_trajectory
+from selfid_cli.runs.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
+from selfid_cli.runs.runinfo import RunInfo
+from selfid_cli.store.durable import versions
+from selfid_cli.store.session import Session
 
 ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
 

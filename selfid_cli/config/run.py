@@ -19,6 +19,8 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Literal, cast
 
+from selfid_cli.config.resources import resolve
+from selfid_cli.config.typedyaml import YamlDoc, build, load_yaml
 from selfid_cli.core.loop import AlgorithmParams, ExplorationParams, LoopParams
 from selfid_cli.core.model import ModelParams
 from selfid_cli.core.mpc import MPCParams
@@ -26,8 +28,6 @@ from selfid_cli.core.online import LearningParams
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import UserError
 from selfid_cli.plants import registry
-from selfid_cli.resources import resolve
-from selfid_cli.typedyaml import YamlDoc, build, load_yaml
 
 # The paper read literally (docs/variants.md lists each reading) and the default variant, whose
 # every departure from the paper is one switch here, justified by a measurement in docs/variants.md.

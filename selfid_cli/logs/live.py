@@ -2,7 +2,7 @@
 
 ``LiveStream`` is a Foxglove WebSocket server (the ``foxglove-sdk`` package, the optional extra
 ``live``) on 127.0.0.1 with one channel per topic of the log, each with the log's schema
-(selfid_cli.mcaplog.CHANNELS). The log hands it every message it writes, as the same bytes with
+(selfid_cli.logs.writer.CHANNELS). The log hands it every message it writes, as the same bytes with
 the same log time (``McapLog(..., mirror=stream)``); nothing is encoded twice.
 
 Streaming never changes the run: with no client subscribed a message costs a check in the SDK
@@ -22,7 +22,7 @@ from types import TracebackType
 from typing import Any
 
 from selfid_cli.errors import UserError
-from selfid_cli.mcaplog import CHANNELS, schema_data
+from selfid_cli.logs.writer import CHANNELS, schema_data
 
 DEFAULT_PORT = 8765
 HOST = "127.0.0.1"

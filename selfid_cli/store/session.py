@@ -30,11 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from selfid_cli import journal
 from selfid_cli.core.model import Dataset, ManipulationModel
 from selfid_cli.core.records import Phase
 from selfid_cli.errors import StorageError, UserError
-from selfid_cli.storage import (
+from selfid_cli.store import journal
+from selfid_cli.store.durable import (
     atomic_write_bytes,
     atomic_write_json,
     joblib_bytes,

@@ -29,10 +29,10 @@ from typing import Literal
 
 import numpy as np
 
+from selfid_cli.config.resources import resolve
+from selfid_cli.config.typedyaml import YamlDoc, load_yaml
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
-from selfid_cli.resources import resolve
-from selfid_cli.typedyaml import YamlDoc, load_yaml
 
 _KEYS = ("name", "units", "frame", "mode", "keypoints", "description")
 _TASK_KEYS = ("name", "description", "waypoints")

@@ -1,4 +1,4 @@
-"""Experiment files: the grid of cells a sweep runs (the format is in selfid_cli/sweep.py).
+"""Experiment files: the grid of cells a sweep runs (the format is in selfid_cli/experiments/sweep.py).
 
 ``load_experiment`` reads and checks a file whole -- variants, conditions, objects,
 trajectories, the run config it names -- so a mistake fails before anything runs; ``cells``
@@ -13,10 +13,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal
 
+from selfid_cli.config.resources import resolve
+from selfid_cli.config.typedyaml import build, load_yaml
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import UserError
-from selfid_cli.resources import resolve
-from selfid_cli.typedyaml import build, load_yaml
 
 
 @params
@@ -105,7 +105,7 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
     path = resolve("experiments", name_or_path)
     doc = load_yaml(path)
     exp = build(Experiment, doc)
-    from selfid_cli.config import VARIANTS
+    from selfid_cli.config.run import VARIANTS
     for name in exp.variants:
         if name in VARIANTS:
             raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
@@ -122,9 +122,9 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
     for c in exp.conditions:
         variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
     # check every object and trajectory now, so a typo fails before anything runs
-    from selfid_cli.app import check_trajectory
+    from selfid_cli.config.trajectory_file import load_trajectory
     from selfid_cli.plants import registry
-    from selfid_cli.trajectory_file import load_trajectory
+    from selfid_cli.runs.plan import check_trajectory
     cfg = variant_config(exp, "default", exp.config, doc)
     backend = registry.get(cfg.backend)
     for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
@@ -152,9 +152,9 @@ def variant_config(exp: Experiment, variant: str, config: str | None, doc=None, 
     under its condition (overrides of the plant's settings)."""
     import dataclasses as dc
 
-    from selfid_cli.config import apply_overlay, load_run_config
+    from selfid_cli.config.run import apply_overlay, load_run_config
+    from selfid_cli.config.typedyaml import YamlDoc
     from selfid_cli.core.loop import AlgorithmParams
-    from selfid_cli.typedyaml import YamlDoc
 
     spec = exp.variants.get(variant)
     try:
@@ -230,7 +230,7 @@ def longest_first(todo: Sequence[Cell], seconds: Callable[[Cell], float]) -> lis
 
 def cell_estimates(exp: Experiment) -> Callable[[Cell], float]:
     """``estimated_seconds`` of this experiment's cells (each trajectory read once)."""
-    from selfid_cli.trajectory_file import load_trajectory
+    from selfid_cli.config.trajectory_file import load_trajectory
     lengths: dict[str, float] = {}
 
     def seconds(cell: Cell) -> float:

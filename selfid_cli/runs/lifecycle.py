@@ -29,20 +29,20 @@ from typing import Any
 
 import numpy as np
 
-from selfid_cli import config as configmod
-from selfid_cli import signals
+from selfid_cli.config import run as configmod
 from selfid_cli.core.loop import Runner
 from selfid_cli.core.model import Dataset, ManipulationModel
 from selfid_cli.core.plant import Plant, PlantFault
 from selfid_cli.core.records import ControlRecord, EventKind, EventRecord, ObservationRecord, Phase, Record, RunStatus
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import SetupError, StorageError, UserError
-from selfid_cli.journal import JournalWriter, Point
-from selfid_cli.mcaplog import McapLog, Mirror
+from selfid_cli.logs.writer import McapLog, Mirror
 from selfid_cli.plants import registry
-from selfid_cli.runinfo import RunInfo
-from selfid_cli.session import Session
-from selfid_cli.storage import folder_syncs_deferred, writing
+from selfid_cli.runs import signals
+from selfid_cli.runs.runinfo import RunInfo
+from selfid_cli.store.durable import folder_syncs_deferred, writing
+from selfid_cli.store.journal import JournalWriter, Point
+from selfid_cli.store.session import Session
 
 Progress = Callable[[Record], None]
 
@@ -368,7 +368,7 @@ def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: Manip
 def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None = None) -> Outcome:
     """Run a plan: lock its session, load, set up the plant, run, save (see the module docstring;
     a new session is created once its plant is up). ``live``: a mirror of the run's log (a
-    selfid_cli.livestream.LiveStream), or None."""
+    selfid_cli.logs.live.LiveStream), or None."""
     setup = _bring_up(plan, 1, int(plan.create.get("seed", 0))) if plan.create is not None else None
     try:
         with folder_syncs_deferred():  # the session's renames durable at the end, once (and at its ordering points)

@@ -1,0 +1,1 @@
+"""The command line: the typer app (main), its commands' output and progress. Parse, call, print."""

@@ -1,0 +1,1 @@
+"""Experiments: experiment files (named axes, checked whole), the sweep engine, the plant check."""
