@@ -88,7 +88,7 @@ def main() -> None:
     with threadpool_limits(limits=1), tempfile.TemporaryDirectory() as tmp:  # as the CLI runs
         d = Path(tmp)
         template = d / "explored"
-        app.explore(str(template), args.object, 20)
+        app.explore(str(template), object=args.object, initial=20)
         runs: dict[bool, list[dict]] = {False: [], True: []}
         for i in range(args.repeats):
             for live in ((False, True) if i % 2 == 0 else (True, False)):

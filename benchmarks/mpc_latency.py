@@ -79,7 +79,7 @@ def trace_shares(n_traces: int) -> None:
         for i, (obj, traj) in enumerate([("orange_cube", "square"), ("pill_bottle", "triangle"),
                                          ("apple", "pi"), ("toy_airplane", "spiral"),
                                          ("mustard_bottle", "square")][:n_traces]):
-            oc = app.trace(traj, f"{d}/s{i}", obj, 20, cfg, seed=i, create=True)
+            oc = app.trace(traj, f"{d}/s{i}", object=obj, initial=20, config=cfg, seed=i, create=True)
             m = oc.metrics
             tot["mpc"] += m["time_mpc_s"]
             tot["fit"] += m["time_fit_s"]

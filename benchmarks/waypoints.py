@@ -45,7 +45,7 @@ def cell(out: str, profile: str, obj: str, seed: int, trajectory: str, resume: b
     cfg = str(ROOT / cfg) if cfg else None
     t0 = time.perf_counter()
     with threadpool_limits(1):
-        a = app.trace(trajectory, str(session), obj=obj, initial=20, config=cfg, seed=seed, create=True,
+        a = app.trace(trajectory, str(session), object=obj, initial=20, config=cfg, seed=seed, create=True,
                       condition=profile)
         b = app.trace(trajectory, str(session), seed=seed, mode="path", condition=profile)
     return a.status, b.status, time.perf_counter() - t0

@@ -86,8 +86,8 @@ OPTIONS = {
     "plant check --rays 0": (["plant", "check", "--rays", "0"], "--rays must be at least 3, got 0"),
     "plant check --steps -1": (["plant", "check", "--steps", "-1"], "--steps must be at least 1, got -1"),
     "hardware check --frames -3": (["hardware", "check", "--frames", "-3"], "--frames must be at least 1, got -3"),
-    "explore --initial 1": (["explore", "--session", "{new}", "--initial", "1"], "--initial must be at least 2"),
-    "trace --seed -1": (["trace", "square", "--session", "{new}", "--create", "--seed", "-1"], "--seed must be >= 0"),
+    "explore --initial 1": (["explore", "--session", "{new}", "--initial", "1"], "--initial must be an integer in [2, 10000]"),
+    "trace --seed -1": (["trace", "square", "--session", "{new}", "--create", "--seed", "-1"], "--seed must be an integer in [0, "),
 }
 
 

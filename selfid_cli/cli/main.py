@@ -146,8 +146,10 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
     """
     from selfid_cli.runs import plan as core_app
-    outcome = _run(quiet, live, lambda p, lv: core_app.explore(session, obj, initial, config, variant,
-                                                                 _backend(backend), seed, progress=p, live=lv))
+    from selfid_cli.runs.requests import ExploreRequest
+    req = ExploreRequest(session=session, object=obj, initial=initial, config=config, variant=variant,
+                         backend=backend, seed=seed)
+    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
     _finish(outcome)
 
 
@@ -168,10 +170,11 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     --mode waypoints (or a waypoints file) it stops on each keypoint and records its final error.
     """
     from selfid_cli.runs import plan as core_app
-    outcome = _run(quiet, live, lambda p, lv: core_app.trace(trajectory, session, obj, initial, config, variant,
-                                                               _backend(backend), seed, any_backend, progress=p,
-                                                               create=create, force=force, live=lv, mode=mode,
-                                                               scale=scale, controller=controller))
+    from selfid_cli.runs.requests import TraceRequest
+    req = TraceRequest(trajectory=trajectory, session=session, object=obj, initial=initial, config=config,
+                       variant=variant, backend=backend, seed=seed, any_backend=any_backend, create=create,
+                       force=force, controller=controller, mode=mode, scale=scale)
+    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
     _finish(outcome)
 
 
@@ -187,10 +190,11 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli.runs import plan as core_app
-    outcome = _run(quiet, live, lambda p, lv: core_app.transfer(source, session, obj, trajectory, config, variant,
-                                                                  _backend(backend), seed, any_backend, progress=p,
-                                                                  force=force, live=lv, mode=mode, scale=scale,
-                                                                  controller=controller))
+    from selfid_cli.runs.requests import TransferRequest
+    req = TransferRequest(source=source, session=session, object=obj, trajectory=trajectory, config=config,
+                          variant=variant, backend=backend, seed=seed, any_backend=any_backend, force=force,
+                          controller=controller, mode=mode, scale=scale)
+    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
     _finish(outcome)
 
 

@@ -128,6 +128,43 @@ def apply_overlay(cfg: RunConfig, doc: YamlDoc, data: dict, prefix: tuple) -> Ru
     return dataclasses.replace(cfg, algorithm=dataclasses.replace(algorithm, variant=cfg.algorithm.variant), plant=plant)
 
 
+def nest(paths: dict[str, Any]) -> dict:
+    """Dotted configuration paths to the nested mapping of a config file:
+    ``{"algorithm.mpc.sigma": 0.05, "sim.profile": "hardware"}`` ->
+    ``{"algorithm": {"mpc": {"sigma": 0.05}}, "sim": {"profile": "hardware"}}``."""
+    out: dict = {}
+    for path, value in paths.items():
+        keys = path.split(".")
+        node = out
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+            if not isinstance(node, dict):
+                raise UserError(f"configuration path {path!r} goes through a value set by a shorter path")
+        node[keys[-1]] = value
+    return out
+
+
+def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    """A nested mapping (a config file's, or a ``snapshot``) as dotted paths to its leaves; lists
+    are leaves (as tuples, so they compare and hash)."""
+    if not isinstance(data, dict):
+        return {prefix: tuple(data) if isinstance(data, list) else data}
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def apply_paths(cfg: RunConfig, paths: dict[str, Any], source: str) -> RunConfig:
+    """``cfg`` with dotted configuration paths set (``{"algorithm.learning.window": 20}``); a
+    section is ``algorithm`` or a backend's name, as in a config file; errors name ``source``
+    and the path."""
+    if not paths:
+        return cfg
+    data = nest(paths)
+    return apply_overlay(cfg, YamlDoc(source, data, {}), data, ())
+
+
 def snapshot(cfg: RunConfig) -> dict:
     """A JSON-ready copy of a configuration (what sessions and logs record)."""
     return dataclasses.asdict(cfg)

@@ -14,9 +14,11 @@ from pathlib import Path
 from typing import Literal
 
 from selfid_cli.config.resources import resolve
+from selfid_cli.config.run import apply_paths
 from selfid_cli.config.typedyaml import build, load_yaml
 from selfid_cli.core.params import ParamError, param, params
-from selfid_cli.errors import UserError
+from selfid_cli.errors import ConfigError, UserError
+from selfid_cli.experiments.axes import SHORTHAND, block_axes, check_conflicts, combinations, fmt, label
 
 
 @params
@@ -25,7 +27,11 @@ class GridSpec:
     object: tuple[str, ...] = param(default=("orange_cube",), help="objects (names or paths)")
     trajectory: tuple[str, ...] = param(default=("square",), help="trajectories (names or paths)")
     initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions", ge=2)
-    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale, action units", ge=0)
+    sigma: tuple[float, ...] | None = param(default=None, help="shorthand for the axis algorithm.mpc.sigma "
+                                            "(MPC optimization scale, action units); none: the cell's configuration's", ge=0)
+    mode: tuple[str, ...] = param(default=("",), help="trace modes: path, waypoints ('': the trajectory file's)")
+    axes: dict[str, list] = param(default_factory=dict, help="configuration paths to the values to sweep, e.g. "
+                                  "{algorithm.learning.window: [20, 50], sim.profile: [ideal, hardware]}")
     repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
     seed0: int = param(default=0, help="seed of the first repeat", ge=0)
     condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
@@ -38,7 +44,8 @@ class TransferSpec:
     objects: tuple[str, ...] = param(default=("pill_bottle",), help="target objects")
     trajectory: tuple[str, ...] = param(default=("square",), help="trajectories traced on each target")
     variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
-    sigma: tuple[float, ...] = param(default=(0.1,), help="MPC optimization scale", ge=0)
+    sigma: tuple[float, ...] | None = param(default=None, help="shorthand for the axis algorithm.mpc.sigma", ge=0)
+    axes: dict[str, list] = param(default_factory=dict, help="configuration paths to the values to sweep (as grid.axes)")
     repeats: int = param(default=1, help="repeats (each with its own source session)", ge=1)
     seed0: int = param(default=0, help="seed of the first repeat", ge=0)
     condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
@@ -75,7 +82,10 @@ class Experiment:
 
 @dataclasses.dataclass(frozen=True)
 class Cell:
-    """One session to run. kind: 'trace' (explore then trace), 'source' (explore only) or 'transfer'."""
+    """One session to run. kind: 'trace' (explore then trace), 'source' (explore only) or 'transfer'.
+
+    axes: ((configuration path, value), ...) the cell sets over its variant and condition
+    (experiments/axes.py); mode: the trace mode ('': the trajectory file's)."""
 
     kind: str
     name: str
@@ -83,18 +93,17 @@ class Cell:
     object: str
     trajectory: str | None
     initial: int
-    sigma: float
     repeat: int
     seed: int
     source: str | None = None
     condition: str = ""
+    mode: str = ""
+    axes: tuple = ()
 
     def info(self) -> dict:
-        return dataclasses.asdict(self)
-
-
-def _fmt(x: float) -> str:
-    return f"{x:g}".replace(".", "p")
+        d = dataclasses.asdict(self)
+        d["axes"] = dict(self.axes)
+        return d
 
 
 def _stem(name: str) -> str:
@@ -121,6 +130,22 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
                                                     f"{', '.join(exp.conditions) or 'none'})")
     for c in exp.conditions:
         variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
+    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
+        if block is None:
+            continue
+        axes = block_axes(block, doc, key)
+        check_conflicts(exp, doc, key, block.variant, block.condition, axes)
+        base = variant_config(exp, "default", exp.config, doc)
+        for ax, values in axes.items():  # every value of every axis applies
+            for v in values:
+                try:
+                    apply_paths(base, {ax: v}, "")
+                except UserError as exc:
+                    problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
+                    raise doc.error((key, "axes", ax), f"{v!r}: {problem}") from None
+        for m in getattr(block, "mode", ()):
+            if m not in ("", "path", "waypoints"):
+                raise doc.error((key, "mode"), f"unknown mode {m!r} (path, waypoints, or '' for the file's)")
     # check every object and trajectory now, so a typo fails before anything runs
     from selfid_cli.config.trajectory_file import load_trajectory
     from selfid_cli.plants import registry
@@ -147,9 +172,11 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
     return exp, path
 
 
-def variant_config(exp: Experiment, variant: str, config: str | None, doc=None, condition: str = ""):
+def variant_config(exp: Experiment, variant: str, config: str | None, doc=None, condition: str = "",
+                   axes: tuple = ()):
     """The RunConfig of a cell: its variant (a preset, or a named variant's preset + overrides)
-    under its condition (overrides of the plant's settings)."""
+    under its condition (overrides of the plant's settings), then its axis values (the order of
+    experiments/axes.py)."""
     import dataclasses as dc
 
     from selfid_cli.config.run import apply_overlay, load_run_config
@@ -170,7 +197,7 @@ def variant_config(exp: Experiment, variant: str, config: str | None, doc=None, 
     if condition:
         d = doc if doc is not None else YamlDoc(f"experiment {exp.name}", None, {})
         cfg = apply_overlay(cfg, d, exp.conditions[condition], ("conditions", condition))
-    return cfg
+    return apply_paths(cfg, dict(axes), f"experiment {exp.name}: axes")
 
 
 def _cond(condition: str) -> str:
@@ -182,26 +209,53 @@ def _axes(**axes: tuple) -> list[dict]:
     return [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
 
 
+class _Names:
+    """Cell names: ``{condition-}{variant}-{object}-{trajectory}-n{initial}-s{sigma}{-axis...}{-mode}-r{repeat}``
+    with the sigma the cell runs at (its configuration's, whatever sets it) and every other axis
+    by its short label (experiments/axes.py)."""
+
+    def __init__(self, exp: Experiment, paths: list[str]) -> None:
+        self.exp, self.paths = exp, paths
+        self.sigmas: dict[tuple, float] = {}
+
+    def sigma(self, variant: str, condition: str, axes: tuple) -> str:
+        key = (variant, condition, axes)
+        if key not in self.sigmas:
+            self.sigmas[key] = variant_config(self.exp, variant, self.exp.config, condition=condition,
+                                              axes=axes).algorithm.mpc.sigma
+        return f"s{fmt(float(self.sigmas[key]))}"
+
+    def axes(self, axes: tuple, mode: str = "") -> str:
+        extra = "".join(f"-{label(p, self.paths)}{fmt(v)}" for p, v in axes if p != SHORTHAND["sigma"])
+        return extra + (f"-{mode}" if mode else "")
+
+
 def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
     """(sources, cells): sources must finish before the transfer cells that use them."""
     out, sources = [], []
     g = exp.grid
     if g is not None:
+        axes = block_axes(g, None, "grid")
+        names = _Names(exp, list(axes))
         for c in _axes(condition=g.condition, variant=g.variant, object=g.object, trajectory=g.trajectory,
-                       initial=g.initial, sigma=g.sigma, repeat=tuple(range(g.repeats))):
+                       initial=g.initial, axes=tuple(combinations(axes)), mode=g.mode, repeat=tuple(range(g.repeats))):
             name = (f"{_cond(c['condition'])}{c['variant']}-{_stem(c['object'])}-{_stem(c['trajectory'])}"
-                    f"-n{c['initial']}-s{_fmt(c['sigma'])}-r{c['repeat']}")
+                    f"-n{c['initial']}-{names.sigma(c['variant'], c['condition'], c['axes'])}"
+                    f"{names.axes(c['axes'], c['mode'])}-r{c['repeat']}")
             out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
     tr = exp.transfer
     if tr is not None:
-        for c in _axes(condition=tr.condition, variant=tr.variant, sigma=tr.sigma, repeat=tuple(range(tr.repeats))):
-            src = (f"source-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}"
-                   f"-s{_fmt(c['sigma'])}-r{c['repeat']}")
+        axes = block_axes(tr, None, "transfer")
+        names = _Names(exp, list(axes))
+        for c in _axes(condition=tr.condition, variant=tr.variant, axes=tuple(combinations(axes)),
+                       repeat=tuple(range(tr.repeats))):
+            tag = f"{names.sigma(c['variant'], c['condition'], c['axes'])}{names.axes(c['axes'])}-r{c['repeat']}"
+            src = f"source-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-n{tr.source_initial}-{tag}"
             sources.append(Cell("source", src, object=tr.source_object, trajectory=None, initial=tr.source_initial,
                                 seed=tr.seed0 + c["repeat"], **c))
             for t in _axes(object=tr.objects, trajectory=tr.trajectory):
                 name = (f"transfer-{_cond(c['condition'])}{c['variant']}-{_stem(tr.source_object)}-to-{_stem(t['object'])}"
-                        f"-{_stem(t['trajectory'])}-s{_fmt(c['sigma'])}-r{c['repeat']}")
+                        f"-{_stem(t['trajectory'])}-{tag}")
                 out.append(Cell("transfer", name, initial=0, seed=tr.seed0 + c["repeat"], source=src, **c, **t))
     return sources, out
 

@@ -156,25 +156,29 @@ def run_cell(cell: Cell, exp: Experiment, parent: int | None = None, sweep: str 
 
 
 def _plan(cell: Cell, exp: Experiment):
-    """The RunPlan of a cell, its runs marked as the experiment's."""
+    """The RunPlan of a cell, its runs marked as the experiment's. The cell's configuration is
+    its variant under its condition, then its axes (experiments/axes.py); the axes are passed
+    as the request's overrides, so each run records them."""
     import dataclasses as dc
 
     from selfid_cli.runs import plan as app
+    from selfid_cli.runs.requests import ExploreRequest, TraceRequest, TransferRequest
 
     folder = str(cell_folder(exp.out, cell))
     cfg = variant_config(exp, cell.variant, exp.config, condition=cell.condition)
-    cfg = dc.replace(cfg, algorithm=dc.replace(cfg.algorithm, mpc=dc.replace(cfg.algorithm.mpc, sigma=cell.sigma)))
-    cond = cell.condition
+    common = {"config": cfg, "seed": cell.seed, "condition": cell.condition, "overrides": dict(cell.axes)}
+    mode = cell.mode or None
     if cell.kind == "source":
-        plan = app.plan_explore(folder, cell.object, cell.initial, cfg, seed=cell.seed, condition=cond)
+        plan = app.plan_explore(ExploreRequest(session=folder, object=cell.object, initial=cell.initial, **common))
     elif cell.kind == "transfer":
         assert cell.source is not None and cell.trajectory is not None
         src = Path(exp.out) / "sources" / cell.source
-        plan = app.plan_transfer(str(src), folder, cell.object, cell.trajectory, cfg, seed=cell.seed, condition=cond)
+        plan = app.plan_transfer(TransferRequest(source=str(src), session=folder, object=cell.object,
+                                                 trajectory=cell.trajectory, mode=mode, **common))
     else:
         assert cell.trajectory is not None
-        plan = app.plan_trace(cell.trajectory, folder, cell.object, cell.initial, cfg, seed=cell.seed, create=True,
-                              condition=cond)
+        plan = app.plan_trace(TraceRequest(trajectory=cell.trajectory, session=folder, object=cell.object,
+                                           initial=cell.initial, create=True, mode=mode, **common))
     return dc.replace(plan, info=dc.replace(plan.info, experiment=exp.name))
 
 

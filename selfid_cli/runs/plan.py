@@ -1,6 +1,7 @@
 """What the commands do, between the CLI (parsing, printing) and the core (algorithms).
 
-Each command is two steps. ``plan_*`` checks every input -- configuration, object, trajectory,
+Each command is two steps, from its request (runs/requests.py: the options, checked when it
+is made). ``plan_*`` checks every input -- configuration, object, trajectory,
 session, source model -- and returns a ``RunPlan``; a mistake raises ``UserError`` and nothing
 has been written. ``lifecycle.execute`` then runs the plan (session, lock, log, plant, runner,
 saving; see selfid_cli/runs/lifecycle.py). ``explore``, ``trace`` and ``transfer`` do both.
@@ -10,36 +11,39 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from selfid_cli.config import run as configmod
-from selfid_cli.config.trajectory_file import check_scale, load_trajectory
-from selfid_cli.core.controllers import CONTROLLER_KINDS, ControllerKind
+from selfid_cli.config.trajectory_file import load_trajectory
+from selfid_cli.core.controllers import ControllerKind
 from selfid_cli.core.loop import split_initial
 from selfid_cli.core.trajectory import Trajectory, first_outside
 from selfid_cli.errors import UserError
 from selfid_cli.logs.writer import Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runs.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
+from selfid_cli.runs.requests import ConfigArg, ExploreRequest, TraceRequest, TransferRequest
 from selfid_cli.runs.runinfo import RunInfo
 from selfid_cli.store.durable import versions
 from selfid_cli.store.session import Session
 
-ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
-
 
 def resolve_config(config: ConfigArg, variant: str | None, backend: str | None,
-                   session: Session | None = None) -> configmod.RunConfig:
-    """The session's own configuration, unless the user gives a file (or a RunConfig) or a variant."""
+                   session: Session | None = None, overrides: Mapping[str, Any] | None = None) -> configmod.RunConfig:
+    """The session's own configuration, unless the user gives a file (or a RunConfig) or a
+    variant; then ``overrides`` (dotted configuration paths) on top."""
     if isinstance(config, configmod.RunConfig):
-        return config.with_backend(backend)
-    if session is not None and config is None and variant is None:
-        return configmod.from_snapshot(session.manifest.get("config"), str(session.path / "manifest.json")) \
+        cfg = config.with_backend(backend)
+    elif session is not None and config is None and variant is None:
+        cfg = configmod.from_snapshot(session.manifest.get("config"), str(session.path / "manifest.json")) \
             .with_backend(backend)
-    return configmod.load_run_config(config, variant, backend)
+    else:
+        cfg = configmod.load_run_config(config, variant, backend)
+    return configmod.apply_paths(cfg, dict(overrides or {}), "the request's overrides")
 
 
 def _check_object(cfg: configmod.RunConfig, spec: str | None) -> registry.ObjectRef:
@@ -84,11 +88,6 @@ def check_trajectory(traj: Trajectory, cfg: configmod.RunConfig, ref: registry.O
                         "object, if the grasp weakens)")
 
 
-def _check_seed(seed: int) -> None:
-    if seed < 0:
-        raise UserError(f"--seed must be >= 0, got {seed}")
-
-
 def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict:
     """What a session is: backend, dimensions, object, variant, and its seed (what stays put
     between its runs, e.g. a simulated camera's mounting, is drawn from it)."""
@@ -109,8 +108,6 @@ def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> config
     """``cfg`` with the controller the command line asks for (None: the configuration's)."""
     if controller is None:
         return cfg
-    if controller not in CONTROLLER_KINDS:
-        raise UserError(f"--controller must be one of {', '.join(CONTROLLER_KINDS)}, got {controller!r}")
     alg = cfg.algorithm
     return dataclasses.replace(cfg, algorithm=dataclasses.replace(
         alg, controller=dataclasses.replace(alg.controller, kind=typing.cast(ControllerKind, controller))))
@@ -127,126 +124,122 @@ def _new_folder(session_dir: str, what: str) -> None:
         raise UserError(f"{session_dir}: {what} must be a new (or empty) folder")
 
 
-def plan_explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg = None,
-                 variant: str | None = None, backend: str | None = None, seed: int = 0, condition: str = "") -> RunPlan:
+def plan_explore(req: ExploreRequest) -> RunPlan:
     """N exploratory actions on a new grasp, then fit; creates the session or extends its dataset."""
-    if initial < 2:
-        raise UserError(f"--initial must be at least 2 (got {initial}): Eq. 4 needs two points")
-    _check_seed(seed)
-    existing = Session.open(session_dir) if Session.exists(session_dir) else None
-    cfg = resolve_config(config, variant, backend, existing)
-    d, a = split_initial(initial, cfg.algorithm.exploration.density_fraction)
+    existing = Session.open(req.session) if Session.exists(req.session) else None
+    cfg = resolve_config(req.config, req.variant, req.backend, existing, req.overrides)
+    d, a = split_initial(req.initial, cfg.algorithm.exploration.density_fraction)
     if existing is not None:
-        ref = _session_object(existing, cfg, obj)
+        ref = _session_object(existing, cfg, req.object)
         existing.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims)
         create = None
     else:
-        _new_folder(session_dir, "a new session")
-        ref = _check_object(cfg, obj)
-        create = _setup(cfg, ref, seed)
-    return RunPlan("explore", Path(session_dir), cfg, ref, seed, _info("explore", cfg, ref, seed, initial=initial, d=d, a=a,
-                                                                                condition=condition),
-                   explore=initial, create=create)
+        _new_folder(req.session, "a new session")
+        ref = _check_object(cfg, req.object)
+        create = _setup(cfg, ref, req.seed)
+    info = _info("explore", cfg, ref, req.seed, initial=req.initial, d=d, a=a, condition=req.condition,
+                 axes=dict(req.overrides))
+    return RunPlan("explore", Path(req.session), cfg, ref, req.seed, info, explore=req.initial, create=create)
 
 
-def plan_trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20,
-               config: ConfigArg = None, variant: str | None = None, backend: str | None = None,
-               seed: int = 0, any_backend: bool = False, create: bool = False, condition: str = "",
-               force: bool = False, controller: str | None = None, mode: str | None = None,
-               scale: float = 1.0) -> RunPlan:
+def plan_trace(req: TraceRequest) -> RunPlan:
     """MPC tracing with the session's model (exploring first if it has none).
 
-    A missing session is an error unless ``create``: then it is created and explored first,
-    all in this one run (one log), as the sweep's cells do. ``mode`` (path or waypoints)
-    overrides the trajectory file's; ``scale`` multiplies its keypoints.
+    A missing session is an error unless ``req.create``: then it is created and explored first,
+    all in this one run (one log), as the sweep's cells do. ``req.mode`` (path or waypoints)
+    overrides the trajectory file's; ``req.scale`` multiplies its keypoints.
     """
-    check_scale(scale)
-    _check_seed(seed)
-    if initial < 0:
-        raise UserError(f"--initial must be >= 0, got {initial}")
-    if Session.exists(session_dir):
-        session = Session.open(session_dir)
-        cfg = _with_controller(resolve_config(config, variant, backend, session), controller)
-        ref = _session_object(session, cfg, obj)
+    if Session.exists(req.session):
+        session = Session.open(req.session)
+        cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, session, req.overrides),
+                               req.controller)
+        ref = _session_object(session, cfg, req.object)
         session.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
-                                 any_backend)
+                                 req.any_backend)
         setup = None
         model_from: str | None = str(session.path)
     else:
-        if not create:
-            raise UserError(f"{session_dir}: no such session; explore first (selfid explore --session {session_dir}) "
+        if not req.create:
+            raise UserError(f"{req.session}: no such session; explore first (selfid explore --session {req.session}) "
                             "or pass --create to explore and trace in one run")
-        _new_folder(session_dir, "with --create, --session")
-        cfg = _with_controller(resolve_config(config, variant, backend, None), controller)
-        ref = _check_object(cfg, obj)
-        if initial < 2:
-            raise UserError(f"--initial {initial} is too few to explore a new session (at least 2)")
-        setup = _setup(cfg, ref, seed)
+        _new_folder(req.session, "with --create, --session")
+        cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, None, req.overrides),
+                               req.controller)
+        ref = _check_object(cfg, req.object)
+        setup = _setup(cfg, ref, req.seed)
         model_from = None
-    traj = _trajectory(trajectory, cfg, mode, scale)
-    check_trajectory(traj, cfg, ref, force)
-    info = _info("trace", cfg, ref, seed, initial=initial, trajectory=traj.name, trajectory_file=str(trajectory),
-                 model_from=model_from, condition=condition, mode=traj.mode, scale=scale)
-    return RunPlan("trace", Path(session_dir), cfg, ref, seed, info, explore=initial, trajectory=traj,
-                   create=setup, any_backend=any_backend)
+    traj = _trajectory(req.trajectory, cfg, req.mode, req.scale)
+    check_trajectory(traj, cfg, ref, req.force)
+    info = _info("trace", cfg, ref, req.seed, initial=req.initial, trajectory=traj.name,
+                 trajectory_file=str(req.trajectory), model_from=model_from, condition=req.condition, mode=traj.mode,
+                 scale=req.scale, axes=dict(req.overrides))
+    return RunPlan("trace", Path(req.session), cfg, ref, req.seed, info, explore=req.initial, trajectory=traj,
+                   create=setup, any_backend=req.any_backend)
 
 
-def plan_transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
-                  variant: str | None = None, backend: str | None = None, seed: int = 0,
-                  any_backend: bool = False, condition: str = "", force: bool = False,
-                  controller: str | None = None, mode: str | None = None, scale: float = 1.0) -> RunPlan:
-    """A new session on ``obj`` starting from the dataset and models of ``source_dir`` (Sec. IV-C),
-    with no initial exploratory actions, then a trace."""
-    check_scale(scale)
-    _check_seed(seed)
-    source = Session.open(source_dir)
-    cfg = _with_controller(resolve_config(config, variant, backend, source), controller)
-    traj = _trajectory(trajectory, cfg, mode, scale)
-    ref = _check_object(cfg, obj)
+def plan_transfer(req: TransferRequest) -> RunPlan:
+    """A new session on ``req.object`` starting from the dataset and models of ``req.source``
+    (Sec. IV-C), with no initial exploratory actions, then a trace."""
+    source = Session.open(req.source)
+    cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, source, req.overrides), req.controller)
+    traj = _trajectory(req.trajectory, cfg, req.mode, req.scale)
+    ref = _check_object(cfg, req.object)
     source.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
-                            any_backend)
-    if Path(session_dir).resolve() == Path(source_dir).resolve():
+                            req.any_backend)
+    if Path(req.session).resolve() == Path(req.source).resolve():
         raise UserError("--session must be a new folder, not the source session")
-    if Session.exists(session_dir):
-        raise UserError(f"{session_dir}: --session must be a new (or empty) folder for the new object")
-    _new_folder(session_dir, "--session (the new object's)")
-    check_trajectory(traj, cfg, ref, force)
+    if Session.exists(req.session):
+        raise UserError(f"{req.session}: --session must be a new (or empty) folder for the new object")
+    _new_folder(req.session, "--session (the new object's)")
+    check_trajectory(traj, cfg, ref, req.force)
     dataset, model = source.load_dataset(), source.load_model()
     if model is None:
-        raise UserError(f"{source_dir}: the source session has no model to transfer (explore there first)")
+        raise UserError(f"{req.source}: the source session has no model to transfer (explore there first)")
     sha = source.manifest["artifacts"].get("model.joblib", {}).get("sha256")
-    provenance = {"transferred_from": str(Path(source_dir).resolve()), "source_object": source.setup.get("object"),
+    provenance = {"transferred_from": str(Path(req.source).resolve()), "source_object": source.setup.get("object"),
                   "source_points": len(dataset) if dataset is not None else 0, "source_model_sha256": sha}
-    info = _info("transfer", cfg, ref, seed, initial=0, trajectory=traj.name, trajectory_file=str(trajectory),
+    info = _info("transfer", cfg, ref, req.seed, initial=0, trajectory=traj.name, trajectory_file=str(req.trajectory),
                  model_points=provenance["source_points"], transferred_from=provenance["transferred_from"],
                  source_object=provenance["source_object"], source_points=provenance["source_points"],
-                 source_model_sha256=sha, condition=condition, mode=traj.mode, scale=scale)
-    return RunPlan("transfer", Path(session_dir), cfg, ref, seed, info, trajectory=traj, create=_setup(cfg, ref, seed),
-                   provenance=provenance, start_from=(dataset, model))
+                 source_model_sha256=sha, condition=req.condition, mode=traj.mode, scale=req.scale,
+                 axes=dict(req.overrides))
+    return RunPlan("transfer", Path(req.session), cfg, ref, req.seed, info, trajectory=traj,
+                   create=_setup(cfg, ref, req.seed), provenance=provenance, start_from=(dataset, model))
 
 
-def explore(session_dir: str, obj: str | None, initial: int, config: ConfigArg = None, variant: str | None = None,
-            backend: str | None = None, seed: int = 0, progress: Progress = no_progress, condition: str = "",
-            live: Mirror | None = None) -> Outcome:
-    return execute(plan_explore(session_dir, obj, initial, config, variant, backend, seed, condition), progress, live)
+def plan(req: ExploreRequest | TraceRequest | TransferRequest) -> RunPlan:
+    """The plan of any request."""
+    if isinstance(req, ExploreRequest):
+        return plan_explore(req)
+    if isinstance(req, TraceRequest):
+        return plan_trace(req)
+    return plan_transfer(req)
 
 
-def trace(trajectory: str, session_dir: str, obj: str | None = None, initial: int = 20, config: ConfigArg = None,
-          variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-          progress: Progress = no_progress, create: bool = False, condition: str = "", force: bool = False,
-          controller: str | None = None, live: Mirror | None = None, mode: str | None = None,
-          scale: float = 1.0) -> Outcome:
-    return execute(plan_trace(trajectory, session_dir, obj, initial, config, variant, backend, seed, any_backend,
-                              create, condition, force, controller, mode, scale), progress, live)
+def run(req: ExploreRequest | TraceRequest | TransferRequest, progress: Progress = no_progress,
+        live: Mirror | None = None) -> Outcome:
+    """Plan and execute a request: what `selfid explore`, `trace` and `transfer` do."""
+    return execute(plan(req), progress, live)
 
 
-def transfer(source_dir: str, session_dir: str, obj: str, trajectory: str, config: ConfigArg = None,
-             variant: str | None = None, backend: str | None = None, seed: int = 0, any_backend: bool = False,
-             progress: Progress = no_progress, condition: str = "", force: bool = False,
-             controller: str | None = None, live: Mirror | None = None, mode: str | None = None,
-             scale: float = 1.0) -> Outcome:
-    return execute(plan_transfer(source_dir, session_dir, obj, trajectory, config, variant, backend, seed,
-                                 any_backend, condition, force, controller, mode, scale), progress, live)
+def explore(session: str, progress: Progress = no_progress, live: Mirror | None = None, **options: Any) -> Outcome:
+    """`selfid explore` from a script: ``explore("sessions/a", object="apple", initial=20)``
+    (the options are ExploreRequest's fields)."""
+    return run(ExploreRequest(session=session, **options), progress, live)
 
 
-__all__ = ["explore", "trace", "transfer", "plan_explore", "plan_trace", "plan_transfer", "Outcome"]
+def trace(trajectory: str, session: str, progress: Progress = no_progress, live: Mirror | None = None,
+          **options: Any) -> Outcome:
+    """`selfid trace` from a script: ``trace("square", "sessions/a")`` (options: TraceRequest's fields)."""
+    return run(TraceRequest(trajectory=trajectory, session=session, **options), progress, live)
+
+
+def transfer(trajectory: str, source: str, session: str, object: str, progress: Progress = no_progress,
+             live: Mirror | None = None, **options: Any) -> Outcome:
+    """`selfid transfer` from a script (options: TransferRequest's fields)."""
+    return run(TransferRequest(source=source, session=session, object=object, trajectory=trajectory, **options),
+               progress, live)
+
+
+__all__ = ["explore", "trace", "transfer", "run", "plan", "plan_explore", "plan_trace", "plan_transfer", "Outcome",
+           "ExploreRequest", "TraceRequest", "TransferRequest"]

@@ -20,7 +20,9 @@ class RunInfo:
         waypoint_spacing: the loop's (Alg. 1), mm (gamma: the error that triggers a model update).
     controller: what chose the controls while tracing (mpc: Alg. 3; broyden, jacobian: baselines).
     condition: the name of the sweep condition the run belongs to ('' outside a sweep's conditions);
-        experiment: the name of the sweep (experiment file) the run is a cell of ('' outside one).
+        experiment: the name of the sweep (experiment file) the run is a cell of ('' outside one);
+        axes: the configuration paths the request (a sweep's cell) set over its configuration,
+        path -> value (``{"algorithm.learning.window": 20}``).
     model_points: points in the dataset the run starts with (0: none yet); model_initial: the
         initial exploratory actions behind the model the trace uses -- made in this run, or in
         the session's earlier runs when it traces with the session's model (Fig. 9's level).
@@ -59,6 +61,7 @@ class RunInfo:
     source_points: int | None = None
     source_model_sha256: str | None = None
     experiment: str = ""
+    axes: dict = dataclasses.field(default_factory=dict)
     alpha: float | None = None
     waypoint_spacing: float | None = None
     model_initial: int = 0
