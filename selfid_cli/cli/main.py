@@ -203,8 +203,8 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
            out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown)."),
            skip_bad: bool = typer.Option(False, "--skip-bad", help="Report without the logs that cannot be read "
                                          "(each is named) instead of refusing."),
-           pool: bool = typer.Option(False, "--pool", help="Pool runs of different experiments (sweeps) in one "
-                                     "report."),
+           pool: bool = typer.Option(False, "--pool", help="Pool runs of different experiments (sweeps), and runs "
+                                     "that differ in a setting (kept apart by default), in one report."),
            success_mm: list[float] = typer.Option([], "--success-mm", help="Waypoints: a final error under this (mm) "
                                                   "is a success; repeat for several (default 0.5 and 1).")) -> None:
     """Regenerate the paper's figures and a summary table from MCAP logs alone.

@@ -19,6 +19,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Literal, cast
 
+from selfid_cli.config.paths import nest
 from selfid_cli.config.resources import resolve
 from selfid_cli.config.typedyaml import YamlDoc, build, load_yaml
 from selfid_cli.core.loop import AlgorithmParams, ExplorationParams, LoopParams
@@ -126,33 +127,6 @@ def apply_overlay(cfg: RunConfig, doc: YamlDoc, data: dict, prefix: tuple) -> Ru
         else:
             registry.load_section(backend, doc, data[name], prefix + (name,))
     return dataclasses.replace(cfg, algorithm=dataclasses.replace(algorithm, variant=cfg.algorithm.variant), plant=plant)
-
-
-def nest(paths: dict[str, Any]) -> dict:
-    """Dotted configuration paths to the nested mapping of a config file:
-    ``{"algorithm.mpc.sigma": 0.05, "sim.profile": "hardware"}`` ->
-    ``{"algorithm": {"mpc": {"sigma": 0.05}}, "sim": {"profile": "hardware"}}``."""
-    out: dict = {}
-    for path, value in paths.items():
-        keys = path.split(".")
-        node = out
-        for k in keys[:-1]:
-            node = node.setdefault(k, {})
-            if not isinstance(node, dict):
-                raise UserError(f"configuration path {path!r} goes through a value set by a shorter path")
-        node[keys[-1]] = value
-    return out
-
-
-def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
-    """A nested mapping (a config file's, or a ``snapshot``) as dotted paths to its leaves; lists
-    are leaves (as tuples, so they compare and hash)."""
-    if not isinstance(data, dict):
-        return {prefix: tuple(data) if isinstance(data, list) else data}
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
-    return out
 
 
 def apply_paths(cfg: RunConfig, paths: dict[str, Any], source: str) -> RunConfig:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from selfid_cli.config.run import flatten
+from selfid_cli.config.paths import flatten
 from selfid_cli.errors import UserError
 
 SHORTHAND = {"sigma": "algorithm.mpc.sigma"}

@@ -10,6 +10,12 @@
   they set different things apart, and averages across them mean nothing. A run's experiment is
   the one its RunInfo names, or for older logs the sweep folder (sweep.json) it lies under; runs
   made by hand belong to none.
+* Runs that differ in a recorded setting are never put in one row (``separate``): every setting
+  of a run's configuration (its /run record, as dotted paths: ``sim.profile``,
+  ``algorithm.learning.window``), its trace mode and scale are compared, and where runs that the
+  tables would group together (same variant, kind, initial actions and sigma) differ, each
+  setting that differs joins their label -- ``default [sim.profile=hardware]`` -- so tables and
+  figures keep them apart. ``--pool`` pools them (with a note naming what differs).
 """
 
 from __future__ import annotations
@@ -108,4 +114,35 @@ def collect(inputs: list[str], skip_bad: bool = False, pool: bool = False) -> Co
         parts = ", ".join(f"{name} ({n} runs)" for name, n in sorted(experiments.items()))
         raise UserError(f"the logs hold runs of {len(experiments)} experiments: {parts}; report each apart, "
                         "or pass --pool to report them together")
+    differ = separate(runs, pool)
+    if differ and pool:
+        notes.append(f"pooled runs that differ in {', '.join(differ)} (--pool)")
     return Collected(runs, notes)
+
+
+# Settings the tables show already (the variant and its controller, sigma) or that describe the
+# run rather than set it apart.
+SHOWN = ("variant", "algorithm.variant", "algorithm.mpc.sigma", "algorithm.controller.kind")
+
+
+def _group(r: Run) -> tuple:
+    """What the tables group a run by (report/tables.py), before its settings."""
+    from selfid_cli.report.tables import level
+    return (r.variant, r.command == "transfer", level(r), r.sigma)
+
+
+def separate(runs: list[Run], pool: bool = False) -> list[str]:
+    """Label runs apart where they would share a row but differ in a setting; the settings that
+    differ, in order. With ``pool`` the labels stay (the runs are pooled)."""
+    groups: dict[tuple, list[Run]] = {}
+    for r in runs:
+        groups.setdefault(_group(r), []).append(r)
+    differ: list[str] = []
+    for rs in groups.values():
+        paths = sorted({p for r in rs for p in r.settings} - set(SHOWN))
+        varying = [p for p in paths if len({repr(r.settings.get(p)) for r in rs}) > 1]
+        differ += [p for p in varying if p not in differ]
+        if varying and not pool:
+            for r in rs:
+                r.variant += " [" + ", ".join(f"{p}={r.settings.get(p)}" for p in varying) + "]"
+    return differ

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from selfid_cli.config.paths import flatten
 from selfid_cli.core.records import EventKind, Phase, RunStatus
 from selfid_cli.logs.reader import LogScan, scan_log
 from selfid_cli.report.metrics import StepErrors, step_errors
@@ -65,6 +66,8 @@ class Run:
     keypoint_errors_true: list[float | None] = dataclasses.field(default_factory=list)
     keypoint_steps: list[int] = dataclasses.field(default_factory=list)
     metrics: dict = dataclasses.field(default_factory=dict)  # the log's last /summary (the run's own metrics)
+    # every setting of the run: its configuration as dotted paths, its trace mode and scale
+    settings: dict = dataclasses.field(default_factory=dict)
 
     @property
     def explore_actions(self) -> int:
@@ -113,14 +116,28 @@ class Run:
                            info.alpha if info else None, info.waypoint_spacing if info else None, self.reached)
 
     @property
+    def true_reached(self) -> int | None:
+        """Of the keypoints reached (by the measured POM), those the true POM reached too (None:
+        the log cannot tell). Path mode: the true POM came within alpha of the keypoint while it
+        was tracked (report/metrics.py). Waypoints mode: a settled waypoint whose true final
+        error, when it was recorded, is within alpha."""
+        if self.mode != "waypoints":
+            return self.steps.true_reached
+        settled = [w for w in self.waypoints if w.get("settled")]
+        alpha = self.info.alpha if self.info is not None else None
+        if alpha is None or any(w.get("error_true") is None for w in settled):
+            return None
+        return sum(1 for w in settled if w["error_true"] <= alpha)
+
+    @property
     def finished_true(self) -> bool | None:
-        """Finished, and the true POM too came within alpha of every keypoint (None: finished,
-        and the log cannot tell, e.g. it holds no true POM). A run that did not finish did not
-        finish on the true POM either, whether or not it has steps to judge."""
+        """Finished, and the true POM too reached every keypoint (``true_reached``; None:
+        finished, and the log cannot tell, e.g. it holds no true POM). A run that did not finish
+        did not finish on the true POM either, whether or not it has steps to judge."""
         if not self.finished:
             return False
-        s = self.steps
-        return None if s.true_reached is None else s.true_reached == s.total
+        true = self.true_reached
+        return None if true is None else true == self.total
 
     def error_mean(self, true: bool = False) -> float | None:
         e = self.errors_true if true else self.errors
@@ -184,6 +201,15 @@ def _dist(z: list, x: list) -> float:
     return float(np.linalg.norm(np.array(z[:2]) - np.array(x[:2])))
 
 
+def _as_in_a_file(config: dict) -> dict:
+    """A configuration snapshot with the plant's settings under the backend's name, as a config
+    file and a sweep axis name them (``sim.profile``, not ``plant.profile``)."""
+    config = dict(config)
+    if "plant" in config:
+        config[str(config.get("backend", "plant"))] = config.pop("plant")
+    return config
+
+
 def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     """A Run from one log; None if the file holds no run at all. A damaged file: LogError."""
     scan = scan if scan is not None else scan_log(path)
@@ -210,8 +236,10 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     keypoints = np.array(started["data"]["keypoints"])[:, :2] if started else None
     start = np.array(started["data"]["start"][:2]) if started else (z[0] if len(z) else None)
     reach_events = [e for e in events if e["kind"] == EventKind.KEYPOINT_REACHED]
-    reached = len(reach_events)
     waypoints = [e["data"] for e in events if e["kind"] == EventKind.WAYPOINT_RECORDED]
+    # path mode: a keypoint is reached once the POM comes within alpha; waypoints mode: once it
+    # settled there (core/waypoints.py), which the loop counts as reached too
+    reached = sum(1 for w in waypoints if w.get("settled")) if info.mode == "waypoints" else len(reach_events)
     kp_errors = [_dist(e["data"]["z"], e["data"]["keypoint"]) for e in reach_events]
     kp_errors_true = [_dist(e["data"]["z_true"], e["data"]["keypoint"]) if e["data"].get("z_true") else None
                       for e in reach_events]
@@ -223,6 +251,9 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     variant = info.variant if info.controller in ("mpc", info.variant) else f"{info.variant}+{info.controller}"
     variant = f"{variant}@{info.condition}" if info.condition else variant
     first_ns = scan.messages[0][1] if scan.messages else 0
+    config = data["run"][0].get("info", {}).get("config")
+    settings = {**(flatten(_as_in_a_file(config)) if isinstance(config, dict) else {}), "mode": info.mode,
+                "scale": info.scale}
     return Run(path=path, command=info.command, variant=variant, seed=info.seed, object=info.object,
                trajectory=info.trajectory, initial=int(info.initial or 0), sigma=info.sigma,
                source_object=info.source_object, status=_status(summary, events), complete=bool(summary),
@@ -233,7 +264,7 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
                disturbed_at=[int(e["data"]["step"]) for e in events if e["kind"] == EventKind.PLANT_EVENT],
                mode=info.mode, scale=info.scale, waypoints=waypoints, keypoint_errors=kp_errors,
                keypoint_errors_true=kp_errors_true, keypoint_steps=kp_steps,
-               metrics=dict(summary[-1]) if summary else {})
+               metrics=dict(summary[-1]) if summary else {}, settings=settings)
 
 
 def load_runs(inputs: list[str]) -> list[Run]:

@@ -31,10 +31,14 @@ def pyplot():
 
 
 def save(fig, out: Path, name: str, tight: bool = True) -> list[Path]:
-    """Lay out, write PNG and PDF, close the figure."""
+    """Lay out, write PNG and PDF, close the figure. ``name`` may hold a run label's settings
+    (``default [sim.profile=hardware]``): the file name keeps letters, digits and ``._-=+@``."""
+    import re
+
     import matplotlib.pyplot as plt
     if tight:
         fig.tight_layout()
+    name = re.sub(r"_+", "_", re.sub(r"[^\w.=+@-]", "_", name)).strip("_")
     paths = [out / f"{name}.png", out / f"{name}.pdf"]
     fig.savefig(paths[0], dpi=150, bbox_inches="tight")
     fig.savefig(paths[1], bbox_inches="tight")

@@ -44,7 +44,7 @@ def run_row(r: Run) -> dict:
             "object": r.object, "trajectory": r.trajectory or "", "initial": r.initial, "model_initial": r.model_initial,
             "sigma": r.sigma, "seed": r.seed, "transfer_from_object": r.source_object or "", "status": r.status,
             "complete": r.complete, "keypoints_reached": r.reached, "keypoints_total": r.total,
-            "keypoints_reached_true": r.steps.true_reached, "error_mean_mm": r.error_mean(),
+            "keypoints_reached_true": r.true_reached, "error_mean_mm": r.error_mean(),
             "error_max_mm": r.error_max(), "error_true_mean_mm": r.error_mean(True), "error_true_max_mm": r.error_max(True),
             "error_all_steps_mean_mm": r.error_all(), "error_all_steps_max_mm": r.error_all(stat=np.max),
             "error_all_steps_true_mean_mm": r.error_all(True), "explore_actions": r.explore_actions,
