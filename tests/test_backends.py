@@ -68,3 +68,44 @@ def test_no_module_outside_plants_branches_on_a_backend_name():
         for line in _names_compared_with(ast.parse(path.read_text()), names):
             offenders.append(f"{path.relative_to(ROOT)}:{line}")
     assert not offenders, offenders
+
+
+def _installed_toy(tmp_path, value="toybackend:TOY"):
+    """A folder that looks to importlib.metadata like an installed package declaring the toy
+    backend's entry point (group selfid.backends), with the module beside it."""
+    site = tmp_path / "site"
+    dist = site / "selfid_toy-1.0.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: selfid-toy\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text(f"[selfid.backends]\ntoy = {value}\n")
+    (site / "toybackend.py").write_text((ROOT / "tests" / "toybackend.py").read_text())
+    return site
+
+
+def _selfid(site, *args, cwd):
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    return subprocess.run([sys.executable, "-m", "selfid_cli", *map(str, args)], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_a_backend_of_another_package_is_found_by_its_entry_point_also_in_sweep_workers(tmp_path):
+    site = _installed_toy(tmp_path)
+    (tmp_path / "line.yaml").write_text("name: line\nunits: mm\nkeypoints:\n  - [1.0, 0.0]\n")
+    (tmp_path / "exp.yaml").write_text(f"name: toy\nout: {tmp_path / 'out'}\nn_jobs: 2\nbackend: loky\n"
+                                       "config: toy.yaml\ngrid:\n  trajectory: [line.yaml]\n  initial: [6]\n"
+                                       "  repeats: 2\n")
+    (tmp_path / "toy.yaml").write_text("backend: toy\n")
+    res = _selfid(site, "sweep", tmp_path / "exp.yaml", "-q", cwd=tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "finished 2" in res.stdout, res.stdout
+
+
+def test_a_broken_entry_point_is_one_line_naming_its_package(tmp_path):
+    site = _installed_toy(tmp_path, "no_such_module:TOY")
+    res = _selfid(site, "explore", "--session", tmp_path / "s", "--backend", "toy", cwd=tmp_path)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "the backend 'toy' of selfid-toy (no_such_module:TOY) cannot be loaded" in lines[0], lines

@@ -570,3 +570,23 @@ def test_sigterm_during_explore_releases_torque_and_saves(tmp_path, emu):
     assert _released(emu)
     data = read_log(log)
     assert data["summary"][0]["status"] == "interrupted"
+
+
+def test_the_control_count_comes_from_the_motors_of_the_configuration():
+    # a backend states its control count once: the hardware's from which controls its motors follow
+    from selfid_cli.core.params import ParamError
+    from selfid_cli.plants.hardware.config import MotorConfig, ServoConfig
+    from selfid_cli.plants.registry import get
+
+    def servo(*controls, start=None):
+        motors = tuple(MotorConfig(id=i, role="thumb", control=c, min=0.1, max=0.9) for i, c in enumerate(controls))
+        return ServoConfig(motors=motors, start_units=start or (60.0,) * len({c for c in controls if c is not None}))
+
+    assert servo(None, 0, 0, 1).control_count == 2
+    assert servo(0, 1, 2).control_count == 3  # a three-actuator hand
+    with pytest.raises(ParamError, match="no motor follows control 1"):
+        servo(0, 2)
+    with pytest.raises(ParamError, match="one per control: 3 controls, 2 given"):
+        servo(0, 1, 2, start=(60.0, 60.0))
+    hw = get("hardware")
+    assert hw.controls(hw.default_config()) == 2

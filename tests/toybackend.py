@@ -84,4 +84,4 @@ class ToyPlant(PlantBase):
 
 TOY = registry.register(registry.Backend(
     name="toy", summary="a linear plant with noise (tests)", config_type=ToyConfig,
-    build=lambda cfg, obj, seed, session_seed: ToyPlant(cfg, seed), control_dim=2))
+    build=lambda cfg, obj, seed, session_seed: ToyPlant(cfg, seed), controls=lambda cfg: 2))

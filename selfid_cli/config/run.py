@@ -68,6 +68,10 @@ class RunConfig:
             raise ParamError("plant", f"expected {backend.config_type.__name__} for backend {self.backend!r}, "
                                       f"got {type(self.plant).__name__}")
 
+    def controls(self) -> int:
+        """C, the number of controls of the plant these settings build."""
+        return registry.get(self.backend).controls(self.plant)
+
     def with_backend(self, name: str | None) -> RunConfig:
         """This configuration on another backend (with that backend's shipped settings)."""
         if name is None or name == self.backend:

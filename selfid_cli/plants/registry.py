@@ -6,11 +6,15 @@ shipped ones (``sim``, ``hardware``) register themselves from their packages; an
 a third hand, a test's toy plant -- registers with one call::
 
     registry.register(Backend(name="toy", summary="a linear plant", config_type=ToyConfig,
-                              build=lambda cfg, obj, seed, session_seed: ToyPlant(cfg, seed), control_dim=2))
+                              build=lambda cfg, obj, seed, session_seed: ToyPlant(cfg, seed),
+                              controls=lambda cfg: 2))
 
 and is then selectable everywhere: ``--backend toy``, ``backend: toy`` in a config file or an
-experiment, sessions, sweeps, `plant check`. No module outside ``plants/`` branches on a
-backend's name.
+experiment, sessions, sweeps, `plant check`. A backend in a package of its own is found without
+any call: its package declares an entry point in the group ``selfid.backends`` naming the
+``Backend`` (``toy = my_hand.backend:TOY`` under ``[project.entry-points."selfid.backends"]``),
+which is registered the first time the registry is asked, in every process -- a sweep's workers
+too. No module outside ``plants/`` branches on a backend's name.
 """
 
 from __future__ import annotations
@@ -56,14 +60,15 @@ class Backend:
         what stays put between runs of a session (a simulated camera's mounting).
     check_object(config, spec) -> ObjectRef: validate an object before anything runs (UserError);
         backends that cannot know the object (a real hand) take the spec as its name.
-    control_dim: C, the number of controls.
+    controls(config) -> C, the number of controls with these settings (the plant built from them
+        has ``control_dim == C``): stated once, where the backend knows it.
     """
 
     name: str
     summary: str
     config_type: type
     build: Callable[[Any, str, np.random.SeedSequence, int], Plant]
-    control_dim: int
+    controls: Callable[[Any], int]
     config_file: str | None = None
     check_object: Callable[[Any, str], ObjectRef] = _object_is_a_label
     default_object: str = "orange_cube"
@@ -88,12 +93,34 @@ def unregister(name: str) -> None:
     _REGISTRY.pop(name, None)
 
 
+ENTRY_POINTS = "selfid.backends"
+
+
 def _load_builtins() -> None:
     global _BUILTINS_LOADED
     if not _BUILTINS_LOADED:
         _BUILTINS_LOADED = True
         from selfid_cli.plants.hardware import backend as _hardware  # noqa: F401 - registers itself
         from selfid_cli.plants.sim import backend as _sim  # noqa: F401 - registers itself
+        _load_entry_points()
+
+
+def _load_entry_points() -> None:
+    """The backends installed packages declare (group ``selfid.backends``); one that cannot be
+    loaded is a UserError naming its package and entry point."""
+    from importlib.metadata import entry_points
+    for ep in entry_points(group=ENTRY_POINTS):
+        if ep.name in _REGISTRY:
+            continue
+        try:
+            backend = ep.load()
+        except Exception as exc:  # a broken third-party package: say which, never a traceback
+            where = f"{ep.dist.name} " if ep.dist is not None else ""
+            raise UserError(f"the backend {ep.name!r} of {where}({ep.value}) cannot be loaded: "
+                            f"{type(exc).__name__}: {exc}") from None
+        if not isinstance(backend, Backend) or backend.name != ep.name:
+            raise UserError(f"entry point {ep.name} = {ep.value} ({ENTRY_POINTS}) must name a Backend called {ep.name!r}")
+        register(backend)
 
 
 def names() -> list[str]:

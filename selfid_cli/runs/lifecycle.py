@@ -339,7 +339,7 @@ def _starting_point(session: Session, plan: RunPlan) -> tuple[Dataset | None, Ma
         return dataset, model, []
     if plan.create is not None:
         return None, None, []
-    session.check_compatible(plan.cfg.backend, registry.get(plan.cfg.backend).control_dim,
+    session.check_compatible(plan.cfg.backend, plan.cfg.controls(),
                              plan.cfg.algorithm.model.pom_dims, plan.any_backend)
     recovered = session.unsaved_points()
     dataset, model = session.load_dataset(), session.load_model()

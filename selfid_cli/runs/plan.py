@@ -91,7 +91,7 @@ def check_trajectory(traj: Trajectory, cfg: configmod.RunConfig, ref: registry.O
 def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict:
     """What a session is: backend, dimensions, object, variant, and its seed (what stays put
     between its runs, e.g. a simulated camera's mounting, is drawn from it)."""
-    return {"backend": cfg.backend, "control_dim": registry.get(cfg.backend).control_dim,
+    return {"backend": cfg.backend, "control_dim": cfg.controls(),
             "pom_dims": cfg.algorithm.model.pom_dims, "object": obj.name, "object_spec": obj.spec,
             "variant": cfg.variant, "seed": seed}
 
@@ -131,7 +131,7 @@ def plan_explore(req: ExploreRequest) -> RunPlan:
     d, a = split_initial(req.initial, cfg.algorithm.exploration.density_fraction)
     if existing is not None:
         ref = _session_object(existing, cfg, req.object)
-        existing.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims)
+        existing.check_compatible(cfg.backend, cfg.controls(), cfg.algorithm.model.pom_dims)
         create = None
     else:
         _new_folder(req.session, "a new session")
@@ -154,7 +154,7 @@ def plan_trace(req: TraceRequest) -> RunPlan:
         cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, session, req.overrides),
                                req.controller)
         ref = _session_object(session, cfg, req.object)
-        session.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
+        session.check_compatible(cfg.backend, cfg.controls(), cfg.algorithm.model.pom_dims,
                                  req.any_backend)
         setup = None
         model_from: str | None = str(session.path)
@@ -184,7 +184,7 @@ def plan_transfer(req: TransferRequest) -> RunPlan:
     cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, source, req.overrides), req.controller)
     traj = _trajectory(req.trajectory, cfg, req.mode, req.scale)
     ref = _check_object(cfg, req.object)
-    source.check_compatible(cfg.backend, registry.get(cfg.backend).control_dim, cfg.algorithm.model.pom_dims,
+    source.check_compatible(cfg.backend, cfg.controls(), cfg.algorithm.model.pom_dims,
                             req.any_backend)
     if Path(req.session).resolve() == Path(req.source).resolve():
         raise UserError("--session must be a new folder, not the source session")

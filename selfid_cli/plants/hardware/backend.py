@@ -17,4 +17,5 @@ def _build(config: HardwareConfig, object_spec: str, seed: np.random.SeedSequenc
 
 
 HARDWARE = register(Backend(name="hardware", summary="the real Model O (Dynamixel servos and an AprilTag camera)",
-                            config_type=HardwareConfig, config_file="model_o", build=_build, control_dim=2))
+                            config_type=HardwareConfig, config_file="model_o", build=_build,
+                            controls=lambda cfg: cfg.servos.control_count))

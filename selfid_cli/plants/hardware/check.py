@@ -120,8 +120,9 @@ def _jog(cfg, console, units: float = 3.0) -> bool:
             loads = plant.status().loads
             console.print(f"  servo loads holding the start grasp: fingers {loads[0]:.3f}, thumb {loads[1]:.3f} of the "
                           f"force limit (servos.grasp_floor: {cfg.servos.grasp_floor:g})")
-            for c, name in ((0, "fingers"), (1, "thumb")):
-                u = np.zeros(2)
+            for c in range(plant.control_dim):
+                name = ("fingers", "thumb")[c] if plant.control_dim == 2 else f"control {c}"
+                u = np.zeros(plant.control_dim)
                 u[c] = units
                 z1 = plant.execute(u).z
                 d = z1 - z0

@@ -19,7 +19,7 @@ BAUD_RATES = (9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000)  # XM430 
 class MotorConfig:
     id: int = param(help="Dynamixel ID", ge=0, le=252)
     role: Literal["finger_right", "finger_left", "thumb", "abduction"] = param(help="which joint of the Model O")
-    control: int | None = param(help="control it follows: 0 the coupled fingers, 1 the thumb, null held fixed", ge=0, le=1)
+    control: int | None = param(help="control it follows (0, 1, ...: the Model O's 0 the coupled fingers, 1 the thumb), null held fixed", ge=0, le=15)
     direction: Literal[1, -1] = param(default=1, help="1: a larger amount turns the horn the way that closes the finger; -1 mirrored")
     min: float = param(default=0.0, help="calibrated lower end of travel (open), fraction of the encoder range", ge=0, le=1)
     max: float = param(default=0.7, help="calibrated upper end of travel (closed), fraction of the encoder range", ge=0, le=1)
@@ -49,7 +49,7 @@ class ServoConfig:
         "holds with)", ge=0, le=1)
     start: Literal["close", "present"] = param(
         default="close", help="start grasp: 'close' moves to start_units while the user holds the object in place; 'present' keeps where the servos are")
-    start_units: tuple[float, float] = param(default=(60.0, 60.0), help="control targets of the start grasp, action units from the open end", ge=0)
+    start_units: tuple[float, ...] = param(default=(60.0, 60.0), help="control targets of the start grasp, one per control, action units from the open end", ge=0)
     close_time_s: float = param(default=3.0, help="time given to the 'close' start grasp", ge=0)
     settle_timeout_s: float = param(default=2.0, help="a step ends when no servo reports moving, or after this long", gt=0)
     poll_interval_s: float = param(default=0.01, help="how often the moving flags are read while settling", gt=0)
@@ -60,11 +60,21 @@ class ServoConfig:
         ids = [m.id for m in self.motors]
         if len(set(ids)) != len(ids):
             raise ParamError("motors", f"motor ids must be unique, got {ids}")
-        for c in (0, 1):
-            if not any(m.control == c for m in self.motors):
-                raise ParamError("motors", f"no motor follows control {c}")
+        controls = {m.control for m in self.motors if m.control is not None}
+        for c in range(max(controls, default=-1) + 1):
+            if c not in controls:
+                raise ParamError("motors", f"no motor follows control {c} (controls are numbered 0, 1, ... with none left out)")
+        if not controls:
+            raise ParamError("motors", "no motor follows a control")
+        if len(self.start_units) != len(controls):
+            raise ParamError("start_units", f"one per control: {len(controls)} controls, {len(self.start_units)} given")
         if (self.model == "xm430") != (self.protocol == 2.0):
             raise ParamError("protocol", f"{self.model} servos use Protocol {'2.0' if self.model == 'xm430' else '1.0'}")
+
+    @property
+    def control_count(self) -> int:
+        """C, the number of controls: the motors follow controls 0 .. C - 1."""
+        return 1 + max(m.control for m in self.motors if m.control is not None)
 
 
 @params

@@ -1,6 +1,7 @@
 """HardwarePlant: the real Model O as a Plant (Dynamixel servos + camera + AprilTag).
 
-Controls: u (2,) in action units, one per control (0: the two coupled fingers, 1: the thumb).
+Controls: u (C,) in action units, one per control (the Model O: 0 the two coupled fingers, 1 the
+thumb; C is the configuration's, ``servos.control_count``).
 A control's target is in action units from the open end of its travel; one unit is
 ``servos.degrees_per_unit`` degrees of servo rotation. Each motor turns by the same number of
 units as its control, from its own start position: with ``start: present`` every motor keeps
@@ -118,9 +119,9 @@ class MotionWatch:
 
 
 class HardwarePlant(PlantBase):
-    control_dim = 2
 
     def __init__(self, cfg: HardwareConfig, bus: DynamixelBus | None = None, source: FrameSource | None = None):
+        self.control_dim = cfg.servos.control_count
         self.cfg = cfg
         self.bus = bus or DynamixelBus(cfg.servos)
         self.source: FrameSource | None = None
@@ -134,7 +135,7 @@ class HardwarePlant(PlantBase):
                           for m in self.motors}
         self._offset = {m.id: 0.0 for m in self.motors}     # motor position - control target, units
         self._hold = {m.id: m.hold for m in self.motors if m.control is None}
-        self._targets = np.zeros(2)
+        self._targets = np.zeros(self.control_dim)
         self._last_state: dict = {}
         self._update_bounds()
         self._motion = MotionWatch(cfg.tracker.motion_check_units, cfg.tracker.motion_check_net_units)
@@ -194,7 +195,7 @@ class HardwarePlant(PlantBase):
         its motors (in units); with ``keep_offsets`` every motor keeps its own position, else
         the fingers of a control will share one amount. Held motors keep where they are."""
         units = {m.id: self._amount(m, ticks[m.id]) / self._per_unit[m.id] for m in self.motors if m.control is not None}
-        for c in (0, 1):
+        for c in range(self.control_dim):
             ids = [m.id for m in self.motors if m.control == c]
             self._targets[c] = float(np.mean([units[i] for i in ids]))
             for i in ids:
@@ -207,8 +208,8 @@ class HardwarePlant(PlantBase):
 
     def _update_bounds(self) -> None:
         """The target range of each control: every one of its motors stays within its travel."""
-        lo, hi = np.zeros(2), np.zeros(2)
-        for c in (0, 1):
+        lo, hi = np.zeros(self.control_dim), np.zeros(self.control_dim)
+        for c in range(self.control_dim):
             ms = [m for m in self.motors if m.control == c]
             lo[c] = max(-self._offset[m.id] for m in ms)
             hi[c] = min(1.0 / self._per_unit[m.id] - self._offset[m.id] for m in ms)
@@ -326,9 +327,9 @@ class HardwarePlant(PlantBase):
         return np.maximum(self._lower - self._targets, -lim), np.minimum(self._upper - self._targets, lim)
 
     def _loads(self, state: dict) -> np.ndarray:
-        """The load of each control: its most loaded servo, fraction of the force limit (2,)."""
-        loads = np.zeros(2)
-        for c in (0, 1):
+        """The load of each control: its most loaded servo, fraction of the force limit (C,)."""
+        loads = np.zeros(self.control_dim)
+        for c in range(self.control_dim):
             vals = [self.bus.load_fraction(state[m.id][1]) for m in self.motors if m.control == c and m.id in state]
             loads[c] = max(vals) if vals else 0.0
         return loads

@@ -10,7 +10,7 @@ import numpy as np
 
 from selfid_cli.core.plant import Plant
 from selfid_cli.plants.registry import Backend, ObjectRef, register
-from selfid_cli.plants.sim.config import SimConfig
+from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 
 
 def _build(config: SimConfig, object_spec: str, seed: np.random.SeedSequence, session_seed: int) -> Plant:
@@ -32,4 +32,5 @@ def _check_object(config: SimConfig, spec: str) -> ObjectRef:
 
 
 SIM = register(Backend(name="sim", summary="the simulated Model O (MuJoCo), the default", config_type=SimConfig,
-                       config_file="sim", build=_build, check_object=_check_object, control_dim=2))
+                       config_file="sim", build=_build, check_object=_check_object,
+                       controls=lambda cfg: CONTROLS))

@@ -15,6 +15,9 @@ from typing import Literal
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.plants.sim.profile import Effects, Event
 
+# C, the number of controls: finger A's tendon (the coupled fingers) and finger B's (the thumb).
+CONTROLS = 2
+
 
 @params
 class FingerConfig:

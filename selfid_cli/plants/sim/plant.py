@@ -26,7 +26,7 @@ import numpy as np
 from selfid_cli.core.plant import GraspLost, GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.sim import grasp
 from selfid_cli.plants.sim.camera import Rig, SimCamera
-from selfid_cli.plants.sim.config import SimConfig
+from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
 from selfid_cli.plants.sim.profile import EFFECT_NAMES, Event
@@ -51,7 +51,7 @@ class SimPlant(PlantBase):
     ``seed`` seeds this run's randomness (measurement noise, camera noise, the grasp);
     ``session_seed`` the session's (where the camera hangs: it does not move between runs)."""
 
-    control_dim = 2
+    control_dim = CONTROLS
 
     def __init__(self, cfg: SimConfig, obj: ObjectConfig, seed: int | np.random.SeedSequence = 0,
                  session_seed: int = 0):
