@@ -83,3 +83,17 @@ def test_the_mode_axis(tmp_path):
     plans = {c.mode: _plan(c, exp) for c in todo}
     assert plans["waypoints"].trajectory.mode == "waypoints" and plans["path"].trajectory.mode == "path"
     assert {c.name.split("-")[-2] for c in todo} == {"waypoints", "path"}
+
+
+def test_a_list_of_grids_runs_each_product_apart(tmp_path):
+    exp = _exp(tmp_path, "conditions:\n  offline: {algorithm: {learning: {online: false}}}\n"
+                         "grid:\n  - initial: [6]\n    axes:\n      algorithm.controller.kind: [mpc, jacobian]\n"
+                         "  - initial: [6]\n    condition: [offline]\n")
+    _, todo = cells(exp)
+    kinds = sorted((_plan(c, exp).cfg.algorithm.controller.kind, c.condition) for c in todo)
+    assert kinds == [("jacobian", ""), ("mpc", ""), ("mpc", "offline")]
+
+
+def test_overlapping_grids_are_an_error(tmp_path):
+    with pytest.raises(ConfigError, match="two cells are both named"):
+        _exp(tmp_path, "grid:\n  - initial: [6]\n  - initial: [6, 8]\n")

@@ -5,24 +5,28 @@
 # exploration, on the ideal and the hardware profiles; 12 initial actions, 5 objects x 4
 # trajectories x 5 seeds = 100 traces a row (1600 cells). peers.yaml holds the same controllers
 # and the default's learning switches on a grid of 10 traces a row.
+# Two grids: the product profile x controller, and the default's MPC with online learning off on
+# both profiles (online learning applies to the MPC only: docs/controllers.md).
 name: peers_full
 description: controllers side by side, ideal and hardware profiles, 100 traces a row
 out: runs/peers_full
 n_jobs: 2
 conditions:
-  ideal: {}
-  ideal-offline: {algorithm: {learning: {online: false}}}
-  ideal-broyden: {algorithm: {controller: {kind: broyden}}}
-  ideal-jacobian: {algorithm: {controller: {kind: jacobian}}}
-  hw: {sim: {profile: hardware}}
-  hw-offline: {sim: {profile: hardware}, algorithm: {learning: {online: false}}}
-  hw-broyden: {sim: {profile: hardware}, algorithm: {controller: {kind: broyden}}}
-  hw-jacobian: {sim: {profile: hardware}, algorithm: {controller: {kind: jacobian}}}
+  offline: {algorithm: {learning: {online: false}}}
 grid:
-  condition: [hw, hw-offline, hw-broyden, hw-jacobian, ideal, ideal-offline, ideal-broyden, ideal-jacobian]
-  variant: [default, paper]
-  object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
-  trajectory: [triangle, square, pi, spiral]
-  initial: [12]
-  sigma: [0.1]
-  repeats: 5
+  - variant: [default, paper]
+    object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
+    trajectory: [triangle, square, pi, spiral]
+    initial: [12]
+    repeats: 5
+    axes:
+      sim.profile: [hardware, ideal]
+      algorithm.controller.kind: [mpc, broyden, jacobian]
+  - condition: [offline]
+    variant: [default, paper]
+    object: [pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane]
+    trajectory: [triangle, square, pi, spiral]
+    initial: [12]
+    repeats: 5
+    axes:
+      sim.profile: [hardware, ideal]

@@ -29,7 +29,7 @@ from selfid_cli.errors import UserError
 SHORTHAND = {"sigma": "algorithm.mpc.sigma"}
 
 
-def block_axes(block: Any, doc: Any, key: str) -> dict[str, tuple]:
+def block_axes(block: Any, doc: Any, key: tuple) -> dict[str, tuple]:
     """The axes of a grid (or transfer) block: its ``axes`` and its shorthand keys, each a
     configuration path to its values; a path given both ways is an error."""
     axes = {path: tuple(values) for path, values in (block.axes or {}).items()}
@@ -38,16 +38,16 @@ def block_axes(block: Any, doc: Any, key: str) -> dict[str, tuple]:
         if values is None:
             continue
         if path in axes:
-            raise doc.error((key, "axes", path), f"also given as {key}.{short}: give it once")
+            raise doc.error((*key, "axes", path), f"also given as {'.'.join(map(str, key))}.{short}: give it once")
         axes[path] = tuple(values)
     for path, values in axes.items():
         if not isinstance(path, str) or "." not in path:
-            raise doc.error((key, "axes", path), "an axis is a dotted configuration path, e.g. algorithm.mpc.sigma "
+            raise doc.error((*key, "axes", path), "an axis is a dotted configuration path, e.g. algorithm.mpc.sigma "
                                                  "or sim.profile")
         if not values:
-            raise doc.error((key, "axes", path), "an axis needs at least one value")
+            raise doc.error((*key, "axes", path), "an axis needs at least one value")
         if len(set(map(repr, values))) != len(values):
-            raise doc.error((key, "axes", path), "an axis lists a value twice")
+            raise doc.error((*key, "axes", path), "an axis lists a value twice")
     return axes
 
 
@@ -74,19 +74,19 @@ def setters(exp: Any, variant: str, condition: str) -> dict[str, str]:
     return out
 
 
-def check_conflicts(exp: Any, doc: Any, key: str, variants: tuple, conditions: tuple, axes: dict[str, tuple]) -> None:
+def check_conflicts(exp: Any, doc: Any, key: tuple, variants: tuple, conditions: tuple, axes: dict[str, tuple]) -> None:
     """Every pairing of the block's variants, conditions and axes sets each path once."""
     for variant in variants:
         for condition in conditions:
             try:
                 owned = setters(exp, variant, condition)
             except UserError as exc:
-                raise doc.error((key, "condition"), str(exc)) from None
+                raise doc.error((*key, "condition"), str(exc)) from None
             for path in axes:
                 clash = next((p for p in owned if p == path or p.startswith(path + ".") or path.startswith(p + ".")),
                              None)
                 if clash is not None:
-                    raise doc.error((key, "axes", path), f"{owned[clash]} sets it too: a setting may come from one "
+                    raise doc.error((*key, "axes", path), f"{owned[clash]} sets it too: a setting may come from one "
                                                          "source only (drop one of the two)")
 
 

@@ -70,7 +70,8 @@ class Experiment:
     variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
     conditions: dict[str, dict] = param(default_factory=dict, help="named overrides of the plant's (or the algorithm's) "
                                         "settings, as in a config file, e.g. {no-friction: {sim: {effects: ...}}}")
-    grid: GridSpec | None = param(default=None, help="ordinary cells")
+    grid: GridSpec | tuple[GridSpec, ...] | None = param(default=None, help="ordinary cells: a grid, or a list of "
+                                                         "grids (their cells together, each grid's product apart)")
     transfer: TransferSpec | None = param(default=None, help="transfer cells")
 
     def __post_init__(self):
@@ -106,6 +107,15 @@ class Cell:
         return d
 
 
+def blocks(exp: Experiment) -> list[tuple[tuple, GridSpec | TransferSpec]]:
+    """The experiment's grids and transfer block, each with its place in the file
+    (("grid",), ("grid", 1), ("transfer",))."""
+    grids: tuple = () if exp.grid is None else (exp.grid,) if isinstance(exp.grid, GridSpec) else exp.grid
+    out: list[tuple[tuple, GridSpec | TransferSpec]] = \
+        [(("grid",) if isinstance(exp.grid, GridSpec) else ("grid", i), g) for i, g in enumerate(grids)]
+    return out + ([(("transfer",), exp.transfer)] if exp.transfer is not None else [])
+
+
 def _stem(name: str) -> str:
     return Path(name).stem
 
@@ -119,20 +129,18 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
         if name in VARIANTS:
             raise doc.error(("variants", name), f"{name!r} is a preset already; choose another name")
         variant_config(exp, name, None, doc)  # validates the overrides now
-    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
-        for v in (block.variant if block is not None else ()):
+    for key, block in blocks(exp):
+        for v in block.variant:
             if v not in VARIANTS and v not in exp.variants:
-                raise doc.error((key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
+                raise doc.error((*key, "variant"), f"unknown variant {v!r} (presets: {', '.join(VARIANTS)}; "
                                                   f"defined here: {', '.join(exp.variants) or 'none'})")
-        for c in (block.condition if block is not None else ()):
+        for c in block.condition:
             if c and c not in exp.conditions:
-                raise doc.error((key, "condition"), f"unknown condition {c!r} (defined here: "
+                raise doc.error((*key, "condition"), f"unknown condition {c!r} (defined here: "
                                                     f"{', '.join(exp.conditions) or 'none'})")
     for c in exp.conditions:
         variant_config(exp, "default", exp.config, doc, c)  # validates the overrides now
-    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
-        if block is None:
-            continue
+    for key, block in blocks(exp):
         axes = block_axes(block, doc, key)
         check_conflicts(exp, doc, key, block.variant, block.condition, axes)
         base = variant_config(exp, "default", exp.config, doc)
@@ -142,33 +150,38 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
                     apply_paths(base, {ax: v}, "")
                 except UserError as exc:
                     problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
-                    raise doc.error((key, "axes", ax), f"{v!r}: {problem}") from None
+                    raise doc.error((*key, "axes", ax), f"{v!r}: {problem}") from None
         for m in getattr(block, "mode", ()):
             if m not in ("", "path", "waypoints"):
-                raise doc.error((key, "mode"), f"unknown mode {m!r} (path, waypoints, or '' for the file's)")
+                raise doc.error((*key, "mode"), f"unknown mode {m!r} (path, waypoints, or '' for the file's)")
+    sources, todo = cells(exp)
+    seen: set[str] = set()
+    for c in sources + todo:
+        if c.name in seen:
+            raise doc.error(("grid",), f"two cells are both named {c.name!r}: the grids overlap (a cell may be "
+                                       "listed once)")
+        seen.add(c.name)
     # check every object and trajectory now, so a typo fails before anything runs
     from selfid_cli.config.trajectory_file import load_trajectory
     from selfid_cli.plants import registry
     from selfid_cli.runs.plan import check_trajectory
     cfg = variant_config(exp, "default", exp.config, doc)
     backend = registry.get(cfg.backend)
-    for key, block in (("grid", exp.grid), ("transfer", exp.transfer)):
-        if block is None:
-            continue
+    for key, block in blocks(exp):
         objs = block.object if isinstance(block, GridSpec) else (block.source_object, *block.objects)
         refs = []
         for o in objs:
             try:
                 refs.append(backend.check_object(cfg.plant, o))
             except UserError as exc:
-                raise doc.error((key, "object" if key == "grid" else "objects"), str(exc)) from None
+                raise doc.error((*key, "object" if isinstance(block, GridSpec) else "objects"), str(exc)) from None
         for t in block.trajectory:
             try:
                 traj = load_trajectory(t)
                 for ref in refs:  # every cell's trajectory on every cell's object
                     check_trajectory(traj, cfg, ref, force=False)
             except UserError as exc:
-                raise doc.error((key, "trajectory"), str(exc)) from None
+                raise doc.error((*key, "trajectory"), str(exc)) from None
     return exp, path
 
 
@@ -233,9 +246,10 @@ class _Names:
 def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
     """(sources, cells): sources must finish before the transfer cells that use them."""
     out, sources = [], []
-    g = exp.grid
-    if g is not None:
-        axes = block_axes(g, None, "grid")
+    for _, g in blocks(exp):
+        if not isinstance(g, GridSpec):
+            continue
+        axes = block_axes(g, None, ())
         names = _Names(exp, list(axes))
         for c in _axes(condition=g.condition, variant=g.variant, object=g.object, trajectory=g.trajectory,
                        initial=g.initial, axes=tuple(combinations(axes)), mode=g.mode, repeat=tuple(range(g.repeats))):
@@ -245,7 +259,7 @@ def cells(exp: Experiment) -> tuple[list[Cell], list[Cell]]:
             out.append(Cell("trace", name, seed=g.seed0 + c["repeat"], **c))
     tr = exp.transfer
     if tr is not None:
-        axes = block_axes(tr, None, "transfer")
+        axes = block_axes(tr, None, ())
         names = _Names(exp, list(axes))
         for c in _axes(condition=tr.condition, variant=tr.variant, axes=tuple(combinations(axes)),
                        repeat=tuple(range(tr.repeats))):
