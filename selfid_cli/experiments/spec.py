@@ -156,11 +156,11 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
                 raise doc.error((*key, "mode"), f"unknown mode {m!r} (path, waypoints, or '' for the file's)")
     sources, todo = cells(exp)
     seen: set[str] = set()
-    for c in sources + todo:
-        if c.name in seen:
-            raise doc.error(("grid",), f"two cells are both named {c.name!r}: the grids overlap (a cell may be "
+    for cell in sources + todo:
+        if cell.name in seen:
+            raise doc.error(("grid",), f"two cells are both named {cell.name!r}: the grids overlap (a cell may be "
                                        "listed once)")
-        seen.add(c.name)
+        seen.add(cell.name)
     # check every object and trajectory now, so a typo fails before anything runs
     from selfid_cli.config.trajectory_file import load_trajectory
     from selfid_cli.plants import registry
