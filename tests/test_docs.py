@@ -61,3 +61,13 @@ def test_readme_has_exactly_the_two_set_up_and_go_commands():
     assert "selfid explore" in blocks[0] and "pytest" in blocks[1]
     ci = (ROOT / ".ci" / "run").read_text()
     assert blocks[1] in ci
+
+
+def test_configuration_doc_names_every_difference_of_the_paper_variant():
+    from selfid_cli.config.paths import flatten
+    paper, default = (flatten(dataclasses.asdict(VARIANTS[v])) for v in ("paper", "default"))
+    differ = {p: paper[p] for p in paper if paper[p] != default[p] and p != "variant"}
+    text = (ROOT / "docs" / "configuration.md").read_text()
+    line = text[text.index("The paper variant differs in"):].split("\n\n")[0]
+    named = dict(re.findall(r"`([a-z_]+\.[a-z_]+): ([^`]+)`", line))
+    assert named == {p: str(v).lower() for p, v in differ.items()}, (named, differ)

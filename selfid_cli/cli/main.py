@@ -79,6 +79,7 @@ def _backend(value: str | None) -> str | None:
 def _finish(outcome) -> None:
     """Print the run's summary; exit 0 (finished), 1 (not finished), 128 + n (stopped by signal n)."""
     from selfid_cli.cli.progress import summary_lines
+    from selfid_cli.core.records import RunStatus
     with signals.deferred():  # a signal now would cut the summary of a run that is saved already
         for line in summary_lines(outcome):
             out.print(line)
@@ -92,9 +93,9 @@ def _finish(outcome) -> None:
         err.print(f"selfid: {signals.name(late)} after the run was saved (as {outcome.status}); stopping",
                   markup=False)
         raise typer.Exit(signals.exit_code(late))
-    if outcome.status == "interrupted":
+    if outcome.status == RunStatus.INTERRUPTED:
         raise typer.Exit(130)
-    if outcome.status not in ("finished",):
+    if outcome.status != RunStatus.FINISHED:
         raise typer.Exit(1)
 
 

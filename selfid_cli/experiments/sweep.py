@@ -60,8 +60,10 @@ from selfid_cli.store.session import Session
 
 __all__ = ["Cell", "Experiment", "cells", "load_experiment", "run_cell", "run_sweep", "summary_lines"]
 
+# A cell's status is its run's RunStatus, or one of these two for a cell with no run of its own:
 NOT_RUN = "not run"  # a cell the sweep did not start (it was stopped first)
-BROKEN = ("error", RunStatus.FAILED)  # cells that could not run: no outcome of the algorithm (exit 1)
+ERROR = "error"      # a cell that could not run (an exception outside the run, a folder in use)
+BROKEN = (ERROR, RunStatus.FAILED)  # cells that could not run: no outcome of the algorithm (exit 1)
 
 
 def _completed_run(folder: Path) -> dict | None:
@@ -135,7 +137,7 @@ def run_cell(cell: Cell, exp: Experiment, parent: int | None = None, sweep: str 
         return done
     live = Session.last_run(folder)
     if live is not None and live.get("status") == RunStatus.RUNNING:
-        return {**base, "status": "error", "reason": f"in use by a live process (pid {live.get('pid')}): another "
+        return {**base, "status": ERROR, "reason": f"in use by a live process (pid {live.get('pid')}): another "
                 "sweep on this folder?", "skipped": False, "seconds": 0.0}
     if folder.exists():
         shutil.rmtree(folder)  # an incomplete cell (crashed or interrupted run): start it again
@@ -150,7 +152,7 @@ def run_cell(cell: Cell, exp: Experiment, parent: int | None = None, sweep: str 
         return {**base, "status": RunStatus.INTERRUPTED, "reason": "stopped before it started", "skipped": False,
                 "seconds": time.perf_counter() - t0}
     except Exception as exc:  # a broken cell must not stop the sweep
-        return {**base, "status": "error", "reason": f"{type(exc).__name__}: {exc}",
+        return {**base, "status": ERROR, "reason": f"{type(exc).__name__}: {exc}",
                 # the innermost frames: where it broke (a positive limit kept the sweep's own)
                 "traceback": traceback.format_exc(limit=-6), "skipped": False, "seconds": time.perf_counter() - t0}
 
@@ -313,7 +315,7 @@ def summary_lines(res: SweepResult) -> list[str]:
         lines.append(f"  stopped by {signals.name(res.stopped_by)}: the cells in flight were saved as interrupted; "
                      "run the sweep again to finish it")
     for r in res.results:
-        if r["status"] == "error":
+        if r["status"] == ERROR:
             lines.append(f"  error in {r['cell']['name']}: {r['reason']}")
     lines.append(f"  figures: selfid report {res.out} --out {res.out / 'report'}")
     return lines

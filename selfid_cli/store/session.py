@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from selfid_cli.core.model import Dataset, ManipulationModel
-from selfid_cli.core.records import Phase
+from selfid_cli.core.records import Phase, RunStatus
 from selfid_cli.errors import StorageError, UserError
 from selfid_cli.store import journal
 from selfid_cli.store.durable import (
@@ -150,8 +150,8 @@ class Session:
         if not runs or not isinstance(runs[-1], dict):
             return None
         run = dict(runs[-1])
-        if run.get("status") == "running" and not pid_alive(run.get("pid")):
-            run["status"] = "crashed"
+        if run.get("status") == RunStatus.RUNNING and not pid_alive(run.get("pid")):
+            run["status"] = RunStatus.CRASHED
         return run
 
     def _save_manifest(self) -> None:
@@ -160,8 +160,8 @@ class Session:
     def _mark_stale_runs(self) -> None:
         changed = False
         for run in self.manifest["runs"]:
-            if run.get("status") == "running" and not pid_alive(run.get("pid")):
-                run["status"] = "crashed"
+            if run.get("status") == RunStatus.RUNNING and not pid_alive(run.get("pid")):
+                run["status"] = RunStatus.CRASHED
                 changed = True
         if changed:
             with contextlib.suppress(StorageError):  # a read-only session still opens
