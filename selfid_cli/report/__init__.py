@@ -14,6 +14,10 @@ Figures (PNG and PDF), in the style of the paper:
   initial_actions.png        manipulation error and adapting actions vs initial actions (Fig. 9)
   sigma.png                  adapting actions vs the MPC optimization scale (Fig. 10)
   transfer_<variant>.png     error and exploratory actions per target object beside the source (Fig. 11)
+  disturbance.png            recovery from a plant event (a knock mid-trace): error and steps
+                             around it, with its own table (disturbance.md)
+  variants.png               a comparison's rows side by side: each row's error over its
+                             finished traces and how many finished
 Tables: runs.csv (one row per log), summary.csv and summary.md (grouped); with runs in waypoints
 mode, waypoints.csv (one row per waypoint) and waypoints.md (final errors, success rate at each
 tolerance of ``success_mm``, steps per waypoint; path-mode traces beside them).
