@@ -8,6 +8,24 @@ from selfid_cli.runs.signals import STOP_SIGNALS
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+# The slow tests (`pytest -m "not slow"` leaves them out; the README's test command and CI run
+# every test): whole modules that drive subprocesses, signals, the emulated hand, sweeps, the
+# live view or a wheel build, and single tests that run whole commands for seconds.
+SLOW_MODULES = {"test_hardware", "test_hardware_faults", "test_hardware_quiet", "test_durability", "test_durable_order",
+                "test_sweep_stop", "test_sweep_report", "test_live", "test_wheel", "test_api_docs",
+                "test_report_settings", "test_sweep_order"}
+SLOW_TESTS = ("test_the_fit_equals_scikit_learns_bit_for_bit", "test_a_backend_of_another_package_is_found",
+              "test_a_broken_entry_point", "test_ctrl_c_stops_cleanly", "test_a_killed_trace_leaves",
+              "test_workspace_holds_every_trajectory", "test_a_toy_backend_explores_and_traces",
+              "test_transfer_starts_without_exploring", "test_a_plant_from_the_memo_is_bit_identical",
+              "test_a_step_ends_when_the_servos_stop", "test_forgetting_recovers")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.module.__name__.rsplit(".", 1)[-1] in SLOW_MODULES or item.name.startswith(SLOW_TESTS):
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session", autouse=True)
 def one_blas_thread():
