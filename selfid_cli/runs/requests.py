@@ -66,19 +66,14 @@ def _check_tracing(req: Any) -> None:
             raise UserError(f"--controller must be one of {', '.join(CONTROLLER_KINDS)}, got {req.controller!r}")
 
 
-@dataclasses.dataclass(frozen=True)
-class ExploreRequest:
-    """`selfid explore`: ``initial`` exploratory actions on a new grasp (Alg. 2), then the fit.
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Common:
+    """What every run command takes: config, a config file or a built RunConfig (None: the
+    session's own, else the defaults); variant and backend (None: the configuration's); seed;
+    condition, the sweep condition the run belongs to ('' outside one); overrides,
+    configuration paths to values applied over the configuration (``{"algorithm.mpc.sigma":
+    0.05}``), as a sweep's axes are (the run records them)."""
 
-    session: the session folder (created if new, else its dataset is extended); object: a
-    shipped name or an object file (None: the session's, else the backend's default); config:
-    a config file or a built RunConfig (None: the session's own, else the defaults); overrides:
-    configuration paths to values applied over it (``{"algorithm.mpc.sigma": 0.05}``), as a sweep's
-    axes are; condition: the sweep condition the run belongs to ('' outside one)."""
-
-    session: str
-    object: str | None = None
-    initial: int = 20
     config: ConfigArg = None
     variant: str | None = None
     backend: str | None = None
@@ -88,44 +83,60 @@ class ExploreRequest:
 
     def __post_init__(self) -> None:
         _check_common(self)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Tracing(_Common):
+    """What the tracing commands take besides: any_backend, use a model learned on another
+    backend; force, trace a path that leaves the object's known reachable region; controller,
+    what chooses the controls (None: the configuration's); mode, 'path' or 'waypoints' (None: the
+    file's); scale, multiplies the keypoints."""
+
+    any_backend: bool = False
+    force: bool = False
+    controller: str | None = None
+    mode: str | None = None
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_tracing(self)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ExploreRequest(_Common):
+    """`selfid explore`: ``initial`` exploratory actions on a new grasp (Alg. 2), then the fit.
+    session: the session folder (created if new, else its dataset is extended); object: a
+    shipped name or an object file (None: the session's, else the backend's default)."""
+
+    session: str
+    object: str | None = None
+    initial: int = 20
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
         _check_initial(self.initial, 2)
 
 
-@dataclasses.dataclass(frozen=True)
-class TraceRequest:
-    """`selfid trace`: trace ``trajectory`` with the session's model (Alg. 1, 3).
-
-    initial: exploratory actions when the session has no model yet (with ``create``, a new
-    session is explored first, all in one run); any_backend: use a model learned on another
-    backend; force: trace a path that leaves the object's known reachable region; controller:
-    what chooses the controls (None: the configuration's); mode: 'path' or 'waypoints' (None:
-    the file's); scale: multiplies the keypoints. The rest as in ``ExploreRequest``."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TraceRequest(_Tracing):
+    """`selfid trace`: trace ``trajectory`` with the session's model (Alg. 1, 3). initial:
+    exploratory actions when the session has no model yet; create: a missing session is
+    created and explored first, all in one run."""
 
     trajectory: str
     session: str
     object: str | None = None
     initial: int = 20
-    config: ConfigArg = None
-    variant: str | None = None
-    backend: str | None = None
-    seed: int = 0
-    any_backend: bool = False
     create: bool = False
-    condition: str = ""
-    force: bool = False
-    controller: str | None = None
-    mode: str | None = None
-    scale: float = 1.0
-    overrides: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        _check_common(self)
+        super().__post_init__()
         _check_initial(self.initial, 2 if self.create else 0)
-        _check_tracing(self)
 
 
-@dataclasses.dataclass(frozen=True)
-class TransferRequest:
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TransferRequest(_Tracing):
     """`selfid transfer`: a new session on ``object`` starting from the dataset and models of the
     ``source`` session (Sec. IV-C), no initial exploration, then a trace of ``trajectory``."""
 
@@ -133,21 +144,6 @@ class TransferRequest:
     session: str
     object: str
     trajectory: str
-    config: ConfigArg = None
-    variant: str | None = None
-    backend: str | None = None
-    seed: int = 0
-    any_backend: bool = False
-    condition: str = ""
-    force: bool = False
-    controller: str | None = None
-    mode: str | None = None
-    scale: float = 1.0
-    overrides: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        _check_common(self)
-        _check_tracing(self)
 
 
 Request = ExploreRequest | TraceRequest | TransferRequest
