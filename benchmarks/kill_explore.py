@@ -80,7 +80,7 @@ def main() -> None:
     assert final.returncode == 0, final.stdout + final.stderr
     sess = Session.open(s)
     data = sess.load_dataset()
-    points = read_points(journal)
+    points = read_points(journal, 2)
     rows = [(tuple(u), tuple(dz)) for u, dz in zip(data.U.tolist(), data.dZ.tolist())]
     same = len(points) == len(rows) and all((tuple(p.u), tuple(p.dz)) == r for p, r in zip(points, rows))
     twice = sum(n - 1 for n in Counter(rows).values() if n > 1)

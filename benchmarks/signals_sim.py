@@ -3,7 +3,7 @@
 Each case starts the command, waits until it is busy (explore: a random number of actions made,
 watched through the session's journal; trace: a random number of MPC steps in its log), sends the
 signal and checks what the issue asks: exit 128 + n (143, 129), the run recorded 'interrupted',
-its log finished (the seeking MCAP reader opens it), the dataset saved in dataset.joblib with
+its log finished (the seeking MCAP reader opens it), the dataset saved in dataset.npz with
 every action the log shows.
 
     .venv/bin/python benchmarks/signals_sim.py [--repeats 2] [--seed 0] [--out DIR]
@@ -79,7 +79,7 @@ def one(work: Path, command: str, sig: int, rnd: random.Random, k: int) -> tuple
     logged = sum(1 for c in data.get("control", [])
                  if c["phase"] in ("explore", "adapt", "mpc") and c["t"] + 1 in observed)
     before = 20 if command == "trace" else 0
-    saved = len(sess.load_dataset() or []) if sess.manifest["artifacts"].get("dataset.joblib") else 0
+    saved = len(sess.load_dataset() or []) if sess.manifest["artifacts"].get("dataset.npz") else 0
     ok = (busy and proc.returncode == 128 + sig and run["status"] == "interrupted" and finished_log
           and not sess.unsaved_points() and saved == before + logged)
     return (f"{command:7s} {signal.Signals(sig).name:7s} exit {proc.returncode}  status {run['status']:11s} "

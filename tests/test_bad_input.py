@@ -6,10 +6,10 @@ import os
 from pathlib import Path
 
 import blocking
-import joblib
 import pytest
 
 from selfid_cli.store import durable as storage
+from selfid_cli.store import modelfile
 
 
 def _snapshot(folder: Path) -> dict:
@@ -112,10 +112,10 @@ def _damage(s: Path, case: str) -> None:
         (s / "runs").rmdir()
         (s / "runs").write_text("")
     elif case == "dataset of the wrong shape":
-        arrays = joblib.load(s / "dataset.joblib")
+        arrays = modelfile.dataset_arrays((s / "dataset.npz").read_bytes())
         arrays["U"] = arrays["U"][:, :1]
-        joblib.dump(arrays, s / "dataset.joblib")
-        m["artifacts"]["dataset.joblib"]["sha256"] = storage.sha256((s / "dataset.joblib").read_bytes())
+        (s / "dataset.npz").write_bytes(modelfile.dataset_bytes(arrays))
+        m["artifacts"]["dataset.npz"]["sha256"] = storage.sha256((s / "dataset.npz").read_bytes())
         (s / "dataset.journal").unlink()
     (s / "manifest.json").write_text(json.dumps(m))
 
@@ -145,13 +145,13 @@ def test_a_session_that_cannot_be_read(toy_session, tmp_path, cli, monkeypatch):
     line.write_text("keypoints:\n  - [1.5, 0.0]\n")
     before = _snapshot(toy_session)
     if os.geteuid() == 0:
-        real = Path.read_text
+        real = open
 
-        def deny(self, *a, **kw):
-            if self.name == "manifest.json":
-                raise PermissionError(13, "Permission denied", str(self))
-            return real(self, *a, **kw)
-        monkeypatch.setattr(Path, "read_text", deny)
+        def deny(path, *a, **kw):
+            if Path(path).name == "manifest.json":
+                raise PermissionError(13, "Permission denied", str(path))
+            return real(path, *a, **kw)
+        monkeypatch.setattr("selfid_cli.store.session.open", deny, raising=False)
         code, out, err = cli("trace", line, "--session", toy_session, "-q")
         monkeypatch.undo()
     else:

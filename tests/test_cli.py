@@ -117,8 +117,9 @@ def test_bad_input_one_line_exit_2_nothing_overwritten(case, explored, traj, tmp
         args = ["trace", traj, "--session", str(explored), "--variant", "paper"]
         needle = "maps 2-D POM motions"
     elif case == "tampered_model":
-        model = explored / "model.joblib"
-        model.write_bytes(model.read_bytes()[:-1] + b"\x00")
+        model = explored / "model.npz"
+        data = model.read_bytes()
+        model.write_bytes(data[:100] + bytes([data[100] ^ 1]) + data[101:])
         before = _snapshot(explored)
         args = ["trace", traj, "--session", str(explored)]
         needle = "do not match the hash"

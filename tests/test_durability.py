@@ -42,7 +42,7 @@ def test_a_killed_explore_keeps_every_action_it_made(toy, tmp_path, cli):
     sess = Session.open(s)
     assert sess.manifest["runs"][-1]["status"] == "crashed" and sess.load_model() is None
     d = sess.load_dataset()
-    assert len(d) == 6 and [p.run for p in read_points(s / JOURNAL)] == [1] * 6
+    assert len(d) == 6 and [p.run for p in read_points(s / JOURNAL, 2)] == [1] * 6
     # the points are the ones the log shows: control as applied, observed motion
     data = read_log(log)
     z = np.array([o["z_mm"] for o in data["observation"]])
@@ -54,7 +54,7 @@ def test_a_killed_explore_keeps_every_action_it_made(toy, tmp_path, cli):
     assert code == 0, out + err
     sess = Session.open(s)
     assert len(sess.load_dataset()) == 10 and sess.load_model().n_points_ == 10
-    assert sess.manifest["artifacts"]["dataset.joblib"]["journal_lines"] == 10 and not sess.unsaved_points()
+    assert sess.manifest["artifacts"]["dataset.npz"]["journal_lines"] == 10 and not sess.unsaved_points()
     events = read_log(s / "runs" / "002-explore.mcap")["event"]
     (rec,) = [e for e in events if e["kind"] == "dataset_recovered"]
     assert rec["data"] == {"points": 6, "runs": [1]}
@@ -104,7 +104,7 @@ def test_sigterm_and_sighup_stop_like_ctrl_c(toy, tmp_path, cli, sig, code, comm
     # explore: its 4 actions before the signal; trace: its MPC steps (they join the data online)
     made = 4 if command == "explore" else _actions_in_log(log, ("mpc",))
     assert made > 0 and len(sess.load_dataset()) == before + made
-    assert not sess.unsaved_points()  # saved in dataset.joblib, not only in the journal
+    assert not sess.unsaved_points()  # saved in dataset.npz, not only in the journal
 
 
 def test_a_signal_while_saving_waits_for_the_save_and_is_reported(toy, tmp_path, cli, monkeypatch):
@@ -134,13 +134,13 @@ def _full(name):
     return write
 
 
-@pytest.mark.parametrize("failing", ["model.joblib", "dataset.joblib", "dataset.journal", "log"])
+@pytest.mark.parametrize("failing", ["model.npz", "dataset.npz", "dataset.journal", "log"])
 def test_a_full_disk_is_one_line_and_never_finished(toy, tmp_path, cli, monkeypatch, failing):
     plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
     s = tmp_path / "s"
     code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
     assert code == 0, out + err
-    old_model = (s / "model.joblib").read_bytes()
+    old_model = (s / "model.npz").read_bytes()
     if failing == "dataset.journal":
         real_write = os.write
         monkeypatch.setattr(os, "write", lambda fd, data: (_ for _ in ()).throw(OSError(errno.ENOSPC, "No space left on device"))
@@ -159,7 +159,7 @@ def test_a_full_disk_is_one_line_and_never_finished(toy, tmp_path, cli, monkeypa
     run = sess.manifest["runs"][-1]
     assert run["status"] == "failed", run
     model = sess.load_model()
-    assert model is not None and model.n_points_ == 6 and (s / "model.joblib").read_bytes() == old_model
+    assert model is not None and model.n_points_ == 6 and (s / "model.npz").read_bytes() == old_model
     # whatever was made and recorded is still there for the next command
     assert len(sess.load_dataset()) >= 6
 
@@ -194,9 +194,9 @@ def test_a_model_from_another_setup_is_refused_even_with_its_hash(toy, tmp_path,
     for s, variant in ((two, "default"), (three, "paper")):
         code, out, err = cli("explore", "--session", s, "--config", plain, "--variant", variant, "--initial", "6", "-q")
         assert code == 0, out + err
-    (two / "model.joblib").write_bytes((three / "model.joblib").read_bytes())
+    (two / "model.npz").write_bytes((three / "model.npz").read_bytes())
     m = json.loads((two / "manifest.json").read_text())
-    m["artifacts"]["model.joblib"]["sha256"] = storage.sha256((two / "model.joblib").read_bytes())
+    m["artifacts"]["model.npz"]["sha256"] = storage.sha256((two / "model.npz").read_bytes())
     (two / "manifest.json").write_text(json.dumps(m))
     line = tmp_path / "line.yaml"
     line.write_text("keypoints:\n  - [1.5, 0.0]\n")

@@ -19,7 +19,7 @@ from selfid_cli.store.journal import JOURNAL
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="names open files through /proc")
 
-ARTIFACTS = ("dataset.joblib", "model.joblib")
+ARTIFACTS = ("dataset.npz", "model.npz")
 
 
 class Recorder:
@@ -84,7 +84,7 @@ def _check(state: dict, journal: int, where: str) -> None:
             assert data is not None, f"{where}: the manifest lists {name}, which may not be on disk"
             digest = hashlib.sha256(data).hexdigest()
             assert digest in (entry.get("sha256"), entry.get("pending")), f"{where}: {name} matches neither hash"
-            if name == "dataset.joblib":
+            if name == "dataset.npz":
                 lines = entry.get("journal_lines") if digest == entry.get("sha256") else entry.get("pending_journal_lines")
                 assert lines <= journal, f"{where}: the dataset holds {lines} journal lines, the journal on disk {journal}"
 

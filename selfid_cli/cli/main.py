@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 
 from selfid_cli import __version__
+from selfid_cli.config.resources import shipped_names
 from selfid_cli.errors import UserError
 from selfid_cli.runs import signals
 
@@ -30,12 +31,15 @@ app = typer.Typer(
          "paths with MPC. Runs on a simulated hand (MuJoCo, the default) or the real one.")
 plant_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Check a plant backend before trusting it.")
 hardware_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="The real Model O: servos and camera.")
+session_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Maintain session folders.")
 app.add_typer(plant_app, name="plant")
 app.add_typer(hardware_app, name="hardware")
+app.add_typer(session_app, name="session")
 
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
+TRAJECTORIES = ", ".join(shipped_names("trajectories"))
 OBJECTS = ("a shipped name (pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane) or a path to an "
            "object YAML file")
 ExploreSessionOpt = typer.Option(..., "--session", "-s", help="Session folder: created if new, else extended.")
@@ -51,6 +55,8 @@ ForceOpt = typer.Option(False, "--force", help="Trace a trajectory that leaves t
                         "anyway (the grasp-margin stop still applies).")
 ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
                              "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
+ApartOpt = typer.Option(False, "--apart", help="On an existing session: run without adding this run's points to its "
+                        "dataset and model (the run is logged); needed for another plant profile than the session's.")
 LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
                        help="Stream the run to Foxglove while it runs: a WebSocket server on 127.0.0.1:PORT "
                             "(8765 if no port given; see docs/logs.md). Needs the extra 'live'.")
@@ -136,12 +142,12 @@ ModeOpt = typer.Option(None, "--mode", help="path: trace the keypoints as a path
 ScaleOpt = typer.Option(1.0, "--scale", help="Multiply the trajectory's keypoints by this (recorded in the log).")
 
 
-@app.command()
+@app.command(short_help="Explore a new grasp and fit the GP models Gamma and Gamma^-1.")
 def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
             variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt,
-            live: int | None = LiveOpt) -> None:
+            live: int | None = LiveOpt, apart: bool = ApartOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
@@ -149,13 +155,13 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
     from selfid_cli.runs import plan as core_app
     from selfid_cli.runs.requests import ExploreRequest
     req = ExploreRequest(session=session, object=obj, initial=initial, config=config, variant=variant,
-                         backend=backend, seed=seed)
+                         backend=backend, seed=seed, apart=apart)
     outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
     _finish(outcome)
 
 
-@app.command()
-def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, square, pi, spiral or a path to a YAML file."),
+@app.command(short_help="Trace a trajectory with MPC, adapting the model as it goes.")
+def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES}, or a path to a YAML file."),
           session: str = TraceSessionOpt, obj: str | None = ObjectOpt,
           initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions if the session has no model yet."),
           backend: str | None = BackendOpt, config: str | None = ConfigOpt,
@@ -164,7 +170,8 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
           create: bool = typer.Option(False, "--create", help="Create the session if it does not exist: explore "
                                       "(--initial actions) and trace in one run."),
           force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
-          live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
+          live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt,
+          apart: bool = ApartOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions). With
@@ -174,12 +181,12 @@ def trace(trajectory: str = typer.Argument(..., help="Trajectory: triangle, squa
     from selfid_cli.runs.requests import TraceRequest
     req = TraceRequest(trajectory=trajectory, session=session, object=obj, initial=initial, config=config,
                        variant=variant, backend=backend, seed=seed, any_backend=any_backend, create=create,
-                       force=force, controller=controller, mode=mode, scale=scale)
+                       force=force, controller=controller, mode=mode, scale=scale, apart=apart)
     outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
     _finish(outcome)
 
 
-@app.command()
+@app.command(short_help="Start a new object from another session's model, with no exploration.")
 def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on the new object."),
              source: str = typer.Option(..., "--from", help="Session whose dataset and models to start from."),
              session: str = typer.Option(..., "--session", "-s", help="New session folder for the new object."),
@@ -199,7 +206,7 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
     _finish(outcome)
 
 
-@app.command()
+@app.command(short_help="The paper's figures and a summary table from MCAP logs alone.")
 def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
            out_dir: str = typer.Option(..., "--out", help="Folder for the figures (PNG, PDF) and tables (CSV, Markdown)."),
            skip_bad: bool = typer.Option(False, "--skip-bad", help="Report without the logs that cannot be read "
@@ -222,7 +229,7 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
         out.print(str(path))
 
 
-@app.command()
+@app.command(short_help="Run an experiment grid, each cell a session; resumable.")
 def sweep(experiment: str = typer.Argument(..., help="Experiment YAML (a shipped name in configs/experiments or a path)."),
           jobs: int | None = typer.Option(None, "--jobs", "-j", help="Parallel jobs, >= 1 or -1 for all cores "
                                           "(default: the file's n_jobs)."),
@@ -288,6 +295,18 @@ def hardware_emulate(ids: str = typer.Option("0,1,2,3", "--ids", help="Ids of th
     """
     from selfid_cli.plants.hardware import emulate
     emulate.run(ids, baud, seconds, frames_dir, frame_count, out=out, err=err)
+
+
+@session_app.command("migrate")
+def session_migrate(session: str = typer.Argument(..., help="A session folder of format 1 (joblib files).")) -> None:
+    """Convert a session of format 1 (dataset and model as joblib pickles) to array files.
+
+    No command loads the old files, whose loading could run code; this reads them admitting only
+    numpy arrays and selfid's model classes, after checking their sha256 against the manifest.
+    """
+    from selfid_cli.store.migrate import migrate
+    for line in migrate(session):
+        out.print(f"migrated  {line}", markup=False)
 
 
 def _live_port_optional(args: list[str]) -> list[str]:

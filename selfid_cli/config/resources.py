@@ -64,6 +64,8 @@ def resolve(kind: str, name_or_path: str) -> Path:
     Anything that contains a path separator or ends in .yaml/.yml is taken as a path.
     """
     text = str(name_or_path)
+    if text and Path(text).is_dir():
+        raise UserError(f"{text}: is a folder, not a {SINGULAR[kind]} file (give a shipped name or a YAML file)")
     if "/" in text or "\\" in text or text.endswith((".yaml", ".yml")):
         return _shipped_path(text) or Path(text)
     path = shipped_dir(kind) / f"{text}.yaml"

@@ -40,6 +40,7 @@ import numpy as np
 
 from selfid_cli.core.gpfit import JITTER, fit_rbf_gp, fit_sklearn, kernel_object, normalize_y
 from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.core.plant import PlantFault
 
 if TYPE_CHECKING:
     from selfid_cli.core.bordered import BorderedSolve
@@ -89,8 +90,15 @@ class Dataset:
         return len(self.U)
 
     def add(self, u: np.ndarray, dz: np.ndarray, phase: str) -> None:
-        self.U = np.vstack([self.U, np.asarray(u, dtype=float)[None, :]])
-        self.dZ = np.vstack([self.dZ, np.asarray(dz, dtype=float)[None, :]])
+        """Add a point; one that is not finite or not of D's widths is refused (PlantFault: the
+        plant reported it) before it joins."""
+        u, dz = np.asarray(u, dtype=float).ravel(), np.asarray(dz, dtype=float).ravel()
+        if u.shape != self.U.shape[1:] or dz.shape != self.dZ.shape[1:] or \
+                not (np.all(np.isfinite(u)) and np.all(np.isfinite(dz))):
+            raise PlantFault(f"the plant reported a control {u.tolist()} and a motion {dz.tolist()} mm: not "
+                             f"{self.U.shape[1]} and {self.dZ.shape[1]} finite numbers; the point is not added to D")
+        self.U = np.vstack([self.U, u[None, :]])
+        self.dZ = np.vstack([self.dZ, dz[None, :]])
         self.phase = [*self.phase, phase]
         if self.listener is not None:
             self.listener(self.U[-1], self.dZ[-1], phase)

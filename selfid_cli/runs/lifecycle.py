@@ -39,12 +39,15 @@ from selfid_cli.errors import SetupError, StorageError, UserError
 from selfid_cli.logs.writer import McapLog, Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runs import signals
+from selfid_cli.runs.reach import guard_reach
 from selfid_cli.runs.runinfo import RunInfo
+from selfid_cli.runs.status import settle_status
 from selfid_cli.store.durable import folder_syncs_deferred, writing
 from selfid_cli.store.journal import JournalWriter, Point
 from selfid_cli.store.session import Session
 
 Progress = Callable[[Record], None]
+
 
 
 def no_progress(rec: Record) -> None:
@@ -60,6 +63,8 @@ class RunPlan:
     explore: initial exploratory actions to make (explore; trace when there is no model; 0:
         fit the dataset as it is).
     trajectory: what to trace afterwards (None: explore only).
+    join: the run's points join the session's dataset and model (False: ``--apart``, or a model
+        used on another backend: the run is logged and recorded, the dataset and model stay as they were).
     """
 
     command: str
@@ -74,6 +79,8 @@ class RunPlan:
     provenance: dict | None = None
     start_from: tuple[Dataset | None, ManipulationModel | None] | None = None
     any_backend: bool = False
+    join: bool = True
+    force: bool = False
 
 
 @dataclasses.dataclass
@@ -88,26 +95,6 @@ class Outcome:
     log: Path
     signal: int | None = None
     late_signal: int | None = None
-
-
-def settle_status(state_status: RunStatus | None, exc: BaseException | None) -> tuple[RunStatus, str]:
-    """How a run ended, from the loop's own verdict and what (if anything) was raised."""
-    running = state_status in (None, RunStatus.RUNNING)
-    if exc is None:
-        return (RunStatus.FINISHED if running else state_status), ""  # type: ignore[return-value]
-    signum = signals.signum_of(exc)
-    if signum is not None:
-        return RunStatus.INTERRUPTED, ("interrupted by the user (Ctrl-C)" if isinstance(exc, KeyboardInterrupt)
-                                       else f"terminated by {signals.name(signum)}")
-    if isinstance(exc, SystemExit):
-        return RunStatus.INTERRUPTED, f"stopped (exit {exc.code})"
-    if isinstance(exc, PlantFault):
-        if not running:
-            return state_status, str(exc)  # type: ignore[return-value]
-        return RunStatus(exc.status), str(exc)
-    if isinstance(exc, UserError):
-        return RunStatus.FAILED, str(exc)
-    return RunStatus.FAILED, f"{type(exc).__name__}: {exc}"
 
 
 @dataclasses.dataclass
@@ -188,7 +175,7 @@ class CommandRun:
                 self.log = McapLog(self.log_path, mirror=self.live)
                 self.log.run_info(plan.command, plan.cfg.algorithm.variant, plan.seed,
                                   {**info.to_dict(), "config": configmod.snapshot(plan.cfg)})
-            self.journal = self.session.journal(self.run)
+            self.journal = self.session.journal(self.run) if plan.join else None
             if self.recovered:
                 runs = sorted({p.run for p in self.recovered})
                 self._log_event(EventKind.DATASET_RECOVERED, f"{len(self.recovered)} dataset points of run(s) "
@@ -236,6 +223,10 @@ class CommandRun:
             r.explore(plan.explore)
         elif r.model is None or self.recovered:  # no model yet, or points it was not fitted on
             r.fit()
+        if not plan.trajectory.relative:  # its start is known now: the reach guard as for a relative one
+            if r.state.z is None:
+                r.start()
+            guard_reach(plan.trajectory, plan.obj, plan.force, r.state.z_start)
         r.trace(plan.trajectory)
 
     def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> bool:
@@ -277,6 +268,7 @@ class CommandRun:
                 metrics["model_sha256"] = self.session.model_sha256()
                 metrics["grasp_held"] = self.grasp_held
             metrics["wall_time_s"] = time.perf_counter() - self.t_start
+            metrics["joined"] = self.plan.join
             if self.log is not None:
                 try:
                     with writing(self.log.path, "cannot finish the log"):
@@ -284,15 +276,17 @@ class CommandRun:
                         self.log.close()
                 except StorageError as exc:
                     problems.append(str(exc))
+            recorded = "the run is recorded as failed"
             try:
                 self.session.end_run(self.run, status, metrics)
             except StorageError as exc:
-                problems.append(f"{exc} (the run stays 'running' there, and reads as 'crashed')")
+                problems.append(str(exc))
+                recorded = "the run could not be recorded: it stays 'running' in the manifest and reads as 'crashed'"
             self.outcome = Outcome(self.session.path, self.run, status, metrics, self.log_path, self.signal)
         self.outcome.late_signal = signals.take()
         if problems:
             more = f" (and {len(problems) - 1} more failed writes)" if len(problems) > 1 else ""
-            raise StorageError(f"{problems[0]}{more}; the run is recorded as failed")
+            raise StorageError(f"{problems[0]}{more}; {recorded}")
 
     def _close_plant(self) -> list[str]:
         problems = []
@@ -316,7 +310,7 @@ class CommandRun:
             except StorageError as exc:
                 problems.append(str(exc))
         r = self.runner
-        if r is not None:
+        if r is not None and self.plan.join:
             try:
                 self.session.save_model(r.dataset, r.model, self.journal.lines if self.journal is not None else None)
             except StorageError as exc:
@@ -370,8 +364,10 @@ def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None
     a new session is created once its plant is up). ``live``: a mirror of the run's log (a
     selfid_cli.logs.live.LiveStream), or None."""
     setup = _bring_up(plan, 1, int(plan.create.get("seed", 0))) if plan.create is not None else None
+    session: Session | None = None
     try:
         with folder_syncs_deferred():  # the session's renames durable at the end, once (and at its ordering points)
+            made = plan.create is not None and not plan.session_dir.exists()
             session = _open_session(plan)
             with session.lock():
                 dataset, model, recovered = _starting_point(session, plan)
@@ -383,6 +379,10 @@ def execute(plan: RunPlan, progress: Progress = no_progress, live: Mirror | None
                 setup = None  # the run's now: it closes the plant
                 with run:
                     run.body()
+    except StorageError:  # e.g. a full disk before the run was recorded: no half-made session is left
+        if plan.create is not None and session is not None:
+            session.remove_new(made)
+        raise
     finally:
         if setup is not None and setup.plant is not None:  # set up, but the run never began
             setup.plant.close()

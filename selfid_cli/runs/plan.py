@@ -15,21 +15,20 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from selfid_cli.config import run as configmod
 from selfid_cli.config.trajectory_file import load_trajectory
 from selfid_cli.core.controllers import ControllerKind
 from selfid_cli.core.loop import split_initial
-from selfid_cli.core.trajectory import Trajectory, first_outside
+from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
 from selfid_cli.logs.writer import Mirror
 from selfid_cli.plants import registry
 from selfid_cli.runs.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
+from selfid_cli.runs.reach import guard_reach
 from selfid_cli.runs.requests import ConfigArg, ExploreRequest, TraceRequest, TransferRequest
 from selfid_cli.runs.runinfo import RunInfo
 from selfid_cli.store.durable import versions
-from selfid_cli.store.session import Session
+from selfid_cli.store.session import MODEL, Session
 
 
 def resolve_config(config: ConfigArg, variant: str | None, backend: str | None,
@@ -70,30 +69,42 @@ MAX_WAYPOINTS = 100_000  # per segment: more is a mistake in waypoint_spacing, n
 
 def check_trajectory(traj: Trajectory, cfg: configmod.RunConfig, ref: registry.ObjectRef, force: bool) -> None:
     """Before anything moves: the waypoints fit in memory, and the path stays in the object's
-    known reachable region (unless ``force``: the grasp-margin stop is then what guards it)."""
+    known reachable region (unless ``force``: the grasp-margin stop is then what guards it); an
+    absolute trajectory is checked once its start is observed (lifecycle.CommandRun.body)."""
     spacing = cfg.algorithm.loop.waypoint_spacing
     longest = traj.max_segment()
     if longest / spacing > MAX_WAYPOINTS:
         raise UserError(f"algorithm.loop.waypoint_spacing: {spacing:g} mm would cut the {longest:.1f} mm segment of "
                         f"{traj.name!r} into {longest / spacing:.3g} waypoints (at most {MAX_WAYPOINTS}); choose a "
                         f"spacing of at least {longest / MAX_WAYPOINTS:.2g} mm")
-    if ref.reach is None or force:
-        return
-    out = first_outside(traj, np.asarray(ref.reach))
-    if out is not None:
-        i, p = out
-        raise UserError(f"trajectory {traj.name!r} leaves the reachable region of {ref.name!r} on its way to keypoint "
-                        f"{i}, at [{p[0]:.1f}, {p[1]:.1f}] mm from the start ({ref.reach_source}); the grasp would "
-                        "likely be lost there. Pass --force to trace it anyway (the run then stops, holding the "
-                        "object, if the grasp weakens)")
+    guard_reach(traj, ref, force)
+
+
+def _profile(cfg: configmod.RunConfig) -> str | None:
+    """The plant profile a configuration runs (the simulator's ideal or hardware; None: the backend has none)."""
+    profile = getattr(cfg.plant, "profile", None)
+    return profile if isinstance(profile, str) else None
 
 
 def _setup(cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int) -> dict:
-    """What a session is: backend, dimensions, object, variant, and its seed (what stays put
-    between its runs, e.g. a simulated camera's mounting, is drawn from it)."""
-    return {"backend": cfg.backend, "control_dim": cfg.controls(),
+    """What a session is: backend, plant profile, dimensions, object, variant, and its seed (what
+    stays put between its runs, e.g. a simulated camera's mounting, is drawn from it)."""
+    return {"backend": cfg.backend, "profile": _profile(cfg), "control_dim": cfg.controls(),
             "pom_dims": cfg.algorithm.model.pom_dims, "object": obj.name, "object_spec": obj.spec,
             "variant": cfg.variant, "seed": seed}
+
+
+def _joins(session: Session, cfg: configmod.RunConfig, apart: bool) -> bool:
+    """Whether the run's points join the session's dataset: not with ``apart``; a run on another
+    plant profile than the session's is refused without it (its points would change the model
+    every later run uses), one on another backend (--any-backend) never joins."""
+    setup = session.setup
+    own = setup["profile"] if "profile" in setup else (session.manifest["config"].get("plant") or {}).get("profile")
+    if own != _profile(cfg) and not apart:
+        raise UserError(f"{session.path}: explored on the {own!r} profile of {setup['backend']}, this run's "
+                        f"configuration is {_profile(cfg)!r}: its points would join the session's dataset and change "
+                        "its model for every later run; pass --apart to run without adding them (or start a new session)")
+    return not apart and cfg.backend == setup["backend"]
 
 
 def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed: int, **kw: Any) -> RunInfo:
@@ -132,14 +143,16 @@ def plan_explore(req: ExploreRequest) -> RunPlan:
     if existing is not None:
         ref = _session_object(existing, cfg, req.object)
         existing.check_compatible(cfg.backend, cfg.controls(), cfg.algorithm.model.pom_dims)
+        join = _joins(existing, cfg, req.apart)
         create = None
     else:
         _new_folder(req.session, "a new session")
         ref = _check_object(cfg, req.object)
-        create = _setup(cfg, ref, req.seed)
+        create, join = _setup(cfg, ref, req.seed), True
     info = _info("explore", cfg, ref, req.seed, initial=req.initial, d=d, a=a, condition=req.condition,
                  axes=dict(req.overrides))
-    return RunPlan("explore", Path(req.session), cfg, ref, req.seed, info, explore=req.initial, create=create)
+    return RunPlan("explore", Path(req.session), cfg, ref, req.seed, info, explore=req.initial, create=create,
+                   join=join)
 
 
 def plan_trace(req: TraceRequest) -> RunPlan:
@@ -156,6 +169,7 @@ def plan_trace(req: TraceRequest) -> RunPlan:
         ref = _session_object(session, cfg, req.object)
         session.check_compatible(cfg.backend, cfg.controls(), cfg.algorithm.model.pom_dims,
                                  req.any_backend)
+        join = _joins(session, cfg, req.apart)
         setup = None
         model_from: str | None = str(session.path)
     else:
@@ -166,7 +180,7 @@ def plan_trace(req: TraceRequest) -> RunPlan:
         cfg = _with_controller(resolve_config(req.config, req.variant, req.backend, None, req.overrides),
                                req.controller)
         ref = _check_object(cfg, req.object)
-        setup = _setup(cfg, ref, req.seed)
+        setup, join = _setup(cfg, ref, req.seed), True
         model_from = None
     traj = _trajectory(req.trajectory, cfg, req.mode, req.scale)
     check_trajectory(traj, cfg, ref, req.force)
@@ -174,7 +188,7 @@ def plan_trace(req: TraceRequest) -> RunPlan:
                  trajectory_file=str(req.trajectory), model_from=model_from, condition=req.condition, mode=traj.mode,
                  scale=req.scale, axes=dict(req.overrides))
     return RunPlan("trace", Path(req.session), cfg, ref, req.seed, info, explore=req.initial, trajectory=traj,
-                   create=setup, any_backend=req.any_backend)
+                   create=setup, any_backend=req.any_backend, join=join, force=req.force)
 
 
 def plan_transfer(req: TransferRequest) -> RunPlan:
@@ -195,7 +209,7 @@ def plan_transfer(req: TransferRequest) -> RunPlan:
     dataset, model = source.load_dataset(), source.load_model()
     if model is None:
         raise UserError(f"{req.source}: the source session has no model to transfer (explore there first)")
-    sha = source.manifest["artifacts"].get("model.joblib", {}).get("sha256")
+    sha = source.manifest["artifacts"].get(MODEL, {}).get("sha256")
     provenance = {"transferred_from": str(Path(req.source).resolve()), "source_object": source.setup.get("object"),
                   "source_points": len(dataset) if dataset is not None else 0, "source_model_sha256": sha}
     info = _info("transfer", cfg, ref, req.seed, initial=0, trajectory=traj.name, trajectory_file=str(req.trajectory),
@@ -204,7 +218,7 @@ def plan_transfer(req: TransferRequest) -> RunPlan:
                  source_model_sha256=sha, condition=req.condition, mode=traj.mode, scale=req.scale,
                  axes=dict(req.overrides))
     return RunPlan("transfer", Path(req.session), cfg, ref, req.seed, info, trajectory=traj,
-                   create=_setup(cfg, ref, req.seed), provenance=provenance, start_from=(dataset, model))
+                   create=_setup(cfg, ref, req.seed), provenance=provenance, start_from=(dataset, model), force=req.force)
 
 
 def plan(req: ExploreRequest | TraceRequest | TransferRequest) -> RunPlan:

@@ -107,11 +107,13 @@ class _Tracing(_Common):
 class ExploreRequest(_Common):
     """`selfid explore`: ``initial`` exploratory actions on a new grasp (Alg. 2), then the fit.
     session: the session folder (created if new, else its dataset is extended); object: a
-    shipped name or an object file (None: the session's, else the backend's default)."""
+    shipped name or an object file (None: the session's, else the backend's default); apart: on
+    an existing session, add none of the run's points to it (another plant profile needs it)."""
 
     session: str
     object: str | None = None
     initial: int = 20
+    apart: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -122,13 +124,14 @@ class ExploreRequest(_Common):
 class TraceRequest(_Tracing):
     """`selfid trace`: trace ``trajectory`` with the session's model (Alg. 1, 3). initial:
     exploratory actions when the session has no model yet; create: a missing session is
-    created and explored first, all in one run."""
+    created and explored first, all in one run; apart: as ExploreRequest's."""
 
     trajectory: str
     session: str
     object: str | None = None
     initial: int = 20
     create: bool = False
+    apart: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import errno
 import functools
 import hashlib
-import io
 import json
 import os
 import platform
@@ -161,11 +161,33 @@ def _umask() -> int:
     return mask
 
 
-def joblib_bytes(obj: Any) -> bytes:
-    import joblib
-    buf = io.BytesIO()
-    joblib.dump(obj, buf, compress=3)
-    return buf.getvalue()
+def reserve(path: Path, nbytes: int) -> None:
+    """Hold ``nbytes`` of the disk in the file ``path`` (allocated, not sparse): room kept for
+    the writes that must succeed on a full disk (a run's final status); ``release`` frees it."""
+    with writing(path, "cannot reserve room for the run's record"):
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        try:
+            try:
+                os.posix_fallocate(fd, 0, nbytes)
+            except OSError as exc:
+                if exc.errno not in (errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS):
+                    raise
+                os.write(fd, b"\0" * nbytes)  # a file system without fallocate
+        except BaseException:
+            os.close(fd)
+            with contextlib.suppress(OSError):
+                os.unlink(path)
+            raise
+        os.close(fd)
+
+
+def release(path: Path) -> bool:
+    """Free the room ``reserve`` held (True if there was any)."""
+    try:
+        os.unlink(path)
+        return True
+    except OSError:
+        return False
 
 
 def sha256(data: bytes) -> str:

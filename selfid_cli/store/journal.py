@@ -4,28 +4,35 @@
 adapting action): the run, the control as executed, the observed POM motion, the phase. Each
 line goes to the file in one ``write`` on an ``O_APPEND`` descriptor as soon as the point exists,
 so a killed process (SIGKILL, a crash) loses no point it made; the file is fsynced when the run
-ends. dataset.joblib is a snapshot: the manifest records how many journal lines it holds
+ends. dataset.npz is a snapshot: the manifest records how many journal lines it holds
 (``journal_lines``), and a session opened later adds the lines after those -- the points of a run
 that never saved -- to the dataset it loads. Floats are written with ``repr``, so a recovered
 point equals the one in memory bit for bit.
 
 A last line cut short (power loss mid-write) is ignored on reading and cut off before the next
-append, so the file always holds whole lines.
+append, so the file always holds whole lines. Every line is checked before its point joins D: a
+run number, ``control_dim`` finite controls, 3 finite motions (mm), a known phase; anything else
+names the file and line. A journal is bounded (``MAX_BYTES``, ``MAX_LINE``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 
 from selfid_cli.core.model import Dataset
-from selfid_cli.errors import StorageError
+from selfid_cli.core.records import Phase
+from selfid_cli.errors import StorageError, UserError
 
 JOURNAL = "dataset.journal"
+MAX_BYTES = 256 << 20  # a point's line is ~120 bytes: 2 million points, 100x a long sweep's session
+MAX_LINE = 4096  # bytes; a point of 16 controls is under 1 kB
+_PHASES = {Phase.EXPLORE, Phase.ADAPT, Phase.MPC}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,22 +43,44 @@ class Point:
     phase: str
 
 
-def read_points(path: Path) -> list[Point]:
-    """The whole lines of a journal, in order (a missing file holds none)."""
+def _point(line: bytes, control_dim: int) -> Point:
+    if len(line) > MAX_LINE:
+        raise ValueError(f"{len(line)} bytes (a point's line is under {MAX_LINE})")
+    d = json.loads(line)
+    if not isinstance(d, dict) or set(d) != {"run", "u", "dz", "phase"}:
+        raise ValueError("not a journal line")
+    run, u, dz, phase = d["run"], d["u"], d["dz"], d["phase"]
+    if isinstance(run, bool) or not isinstance(run, int) or run < 1:
+        raise ValueError(f"run {run!r} is not a run number")
+    for name, v, width in (("u", u, control_dim), ("dz", dz, 3)):
+        if not isinstance(v, list) or len(v) != width or \
+                not all(not isinstance(x, bool) and isinstance(x, int | float) and math.isfinite(x) for x in v):
+            raise ValueError(f"{name} must be {width} finite numbers, got {str(v)[:60]}")
+    if phase not in _PHASES:
+        raise ValueError(f"unknown phase {str(phase)[:20]!r}")
+    return Point(run, [float(x) for x in u], [float(x) for x in dz], phase)
+
+
+def read_points(path: Path, control_dim: int) -> list[Point]:
+    """The whole lines of a journal, in order (a missing file holds none); each checked."""
     try:
-        data = Path(path).read_bytes()
+        with open(path, "rb") as f:
+            data = f.read(MAX_BYTES + 1)
     except FileNotFoundError:
         return []
     except OSError as exc:
         raise StorageError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_BYTES:
+        raise UserError(f"{path}: larger than {MAX_BYTES >> 20} MB, not a session's journal")
     out = []
     for n, line in enumerate(data.split(b"\n")[:-1], start=1):  # the part after the last newline is torn
         try:
-            d = json.loads(line)
-            out.append(Point(int(d["run"]), [float(x) for x in d["u"]], [float(x) for x in d["dz"]], str(d["phase"])))
-        except (ValueError, KeyError, TypeError):
-            raise StorageError(f"{path}:{n}: not a journal line; the file is damaged (move it aside to open the "
-                               "session without the points it holds)") from None
+            out.append(_point(line, control_dim))
+        except (ValueError, RecursionError) as exc:
+            problem = str(exc).splitlines()[0] if isinstance(exc, ValueError) and not \
+                isinstance(exc, json.JSONDecodeError) else "not a journal line"
+            raise UserError(f"{path}:{n}: {problem}; the file is damaged (move it aside to open the session "
+                            "without the points it holds)") from None
     return out
 
 
@@ -66,7 +95,7 @@ def extend(dataset: Dataset | None, points: list[Point], control_dim: int) -> Da
 class JournalWriter:
     """Appends the points one run adds to D (``__call__``, the dataset's listener)."""
 
-    def __init__(self, path: Path, run: int):
+    def __init__(self, path: Path, run: int, control_dim: int):
         self.path = Path(path)
         self.run = run
         try:
@@ -74,7 +103,7 @@ class JournalWriter:
             self._cut_torn_tail()
         except OSError as exc:
             raise StorageError(f"{self.path}: cannot open for writing: {exc.strerror or exc}") from None
-        self.lines = len(read_points(self.path))
+        self.lines = len(read_points(self.path, control_dim))
 
     def _cut_torn_tail(self) -> None:
         size = os.fstat(self.fd).st_size

@@ -6,76 +6,61 @@ Layout::
     manifest.json     format, created, versions, setup (backend, C, dims, object, variant),
                       the config snapshot, sha256 of each artifact, the runs, provenance
     dataset.journal   every dataset point as it was made, one JSON line each (journal.py)
-    dataset.joblib    the dataset D (arrays only), a snapshot of the journal's first lines
-    model.joblib      the fitted models Gamma and Gamma^-1
+    dataset.npz       the dataset D, a snapshot of the journal's first lines
+    model.npz         the fitted models Gamma and Gamma^-1 (their arrays and hyperparameters)
     summary.json      the metrics of every run
     runs/NNN-COMMAND.mcap
 
 Every file is written atomically (storage.py), so a crash leaves either the old or the new
 version, never half a file; a failed write is one ``StorageError``. Artifacts are checked
 against their recorded hash before they are loaded, and the dataset's points against the
-session's setup; a model from another setup is refused. A command reads nothing of a session
-before it holds its lock (lifecycle.execute). Refusals are ``UserError`` (one line, exit 2).
+session's setup; a model from another setup is refused. dataset.npz and model.npz hold plain
+arrays and JSON only (store/arrayfile.py, modelfile.py): loading a session never runs code from
+it. Sessions of the older format (format 1: joblib pickles) are refused, naming ``selfid session
+migrate`` (store/migrate.py), never unpickled by a command. The setup is bound by its hash
+(``setup_sha256``): an edited setup is refused. A command reads nothing of a session before it
+holds its lock (lifecycle.execute). Refusals are ``UserError`` (one line, exit 2).
 """
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
-import io
 import json
 import os
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from selfid_cli.core.model import Dataset, ManipulationModel
-from selfid_cli.core.records import Phase, RunStatus
+from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import StorageError, UserError
-from selfid_cli.store import journal
+from selfid_cli.store import journal, modelfile
 from selfid_cli.store.durable import (
     atomic_write_bytes,
     atomic_write_json,
-    joblib_bytes,
     now,
     reason,
+    release,
+    reserve,
     sha256,
     sync_folder,
     versions,
     writing,
 )
+from selfid_cli.store.manifest import FORMAT, MANIFEST, MAX_MANIFEST, check_manifest, pid_alive, setup_sha256
 
-FORMAT = 1
-MANIFEST = "manifest.json"
-DATASET = "dataset.joblib"
-MODEL = "model.joblib"
+DATASET = "dataset.npz"
+MODEL = "model.npz"
 SUMMARY = "summary.json"
-_SHAPE = {"setup": dict, "runs": list, "artifacts": dict, "config": dict}
+RESERVE = ".reserve"
 
-__all__ = ["Session", "atomic_write_json"]
-
-
-def _check_manifest(manifest: Any, mpath: Path) -> dict:
-    if not isinstance(manifest, dict):
-        raise UserError(f"{mpath}: not a selfid manifest (expected a JSON object)")
-    if manifest.get("format") != FORMAT:
-        raise UserError(f"{mpath}: unknown session format {manifest.get('format')!r}")
-    for key, tp in _SHAPE.items():
-        if not isinstance(manifest.get(key), tp):
-            raise UserError(f"{mpath}: '{key}' is missing or not a {'mapping' if tp is dict else 'list'}; "
-                            "the manifest is damaged")
-    for key in ("backend", "control_dim", "pom_dims", "object"):
-        if key not in manifest["setup"]:
-            raise UserError(f"{mpath}: setup.{key} is missing; the manifest is damaged")
-    for i, run in enumerate(manifest["runs"]):
-        if not isinstance(run, dict) or not {"id", "name", "status", "log"} <= set(run):
-            raise UserError(f"{mpath}: runs[{i}] is not a run entry; the manifest is damaged")
-    return manifest
+__all__ = ["Session", "atomic_write_json", "pid_alive"]
 
 
 class Session:
     """An open session folder. Create with ``Session.create`` or open with ``Session.open``."""
+
+    formats: tuple[int, ...] = (FORMAT,)  # the manifest formats it opens (store/migrate.py: the old one too)
 
     def __init__(self, path: Path, manifest: dict):
         self.path = Path(path)
@@ -93,14 +78,33 @@ class Session:
                 if (path / MANIFEST).exists():
                     raise UserError(f"{path}: a session already exists there")
                 raise UserError(f"{path}: folder is not empty and not a session; choose a new folder")
+            made = not path.exists()
             path.mkdir(parents=True, exist_ok=True)
-            (path / "runs").mkdir(exist_ok=True)
         manifest = {"format": FORMAT, "created": now(), "versions": versions(), "setup": setup,
-                    "config": config, "artifacts": {}, "runs": [], "provenance": provenance or {}}
+                    "setup_sha256": setup_sha256(setup), "config": config, "artifacts": {}, "runs": [],
+                    "provenance": provenance or {}}
         s = cls(path, manifest)
-        s._save_manifest()
-        atomic_write_json(path / SUMMARY, {"runs": []})
+        try:
+            with writing(path / "runs", "cannot create the session"):
+                (path / "runs").mkdir(exist_ok=True)
+            atomic_write_json(path / SUMMARY, {"runs": []})
+            s._save_manifest()
+        except BaseException:
+            s.remove_new(made)
+            raise
         return s
+
+    def remove_new(self, folder_too: bool) -> None:
+        """Undo ``create`` of a session no run was recorded in (a full disk): its files, and the
+        folder if ``create`` made it; a session with runs is left as it is."""
+        if self.manifest["runs"]:
+            return
+        for name in (MANIFEST, SUMMARY, ".lock", RESERVE, DATASET, MODEL):
+            with contextlib.suppress(OSError):
+                (self.path / name).unlink()
+        for folder in ((self.path / "runs", self.path) if folder_too else (self.path / "runs",)):
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only if empty: nothing but what create made
 
     @classmethod
     def open(cls, path: str | Path) -> Session:
@@ -110,7 +114,7 @@ class Session:
         return s
 
     @staticmethod
-    def _read_manifest(path: Path) -> dict:
+    def _read_manifest(path: Path, formats: tuple[int, ...] = (FORMAT,)) -> dict:
         mpath = path / MANIFEST
         try:
             if not path.exists():
@@ -119,14 +123,19 @@ class Session:
                 raise UserError(f"{path}: not a folder, not a session")
             if not mpath.exists():
                 raise UserError(f"{path}: not a selfid session (no {MANIFEST})")
-            text = mpath.read_text()
+            with open(mpath, "rb") as f:
+                data = f.read(MAX_MANIFEST + 1)
         except OSError as exc:
             raise UserError(f"{mpath}: cannot read: {reason(exc)}") from None
+        if len(data) > MAX_MANIFEST:
+            raise UserError(f"{mpath}: larger than {MAX_MANIFEST >> 20} MB, not a selfid manifest")
         try:
-            manifest = json.loads(text)
-        except ValueError as exc:
-            raise UserError(f"{mpath}: unreadable manifest: {exc}") from None
-        manifest = _check_manifest(manifest, mpath)
+            manifest = json.loads(data.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise UserError(f"{mpath}: not text (not UTF-8), not a selfid manifest") from None
+        except (ValueError, RecursionError) as exc:
+            raise UserError(f"{mpath}: unreadable manifest: {str(exc).splitlines()[0]}") from None
+        manifest = check_manifest(manifest, mpath, formats)
         if not (path / "runs").is_dir():
             raise UserError(f"{path / 'runs'}: not a folder; the session cannot hold its logs")
         return manifest
@@ -186,7 +195,7 @@ class Session:
                             "(pass --any-backend to use it anyway)")
 
     # -- artifacts ----------------------------------------------------------------------------
-    def _read_artifact(self, name: str) -> tuple[Any, dict]:
+    def _read_artifact(self, name: str, decode: Any) -> tuple[Any, dict]:
         """(the loaded object, its manifest entry as it applies to the file found: the recorded
         or the pending version); (None, {}) if there is none."""
         entry = self.manifest["artifacts"].get(name)
@@ -207,9 +216,8 @@ class Session:
         else:
             raise UserError(f"{path}: contents do not match the hash in {MANIFEST} (modified or corrupt); refusing to load it")
         try:
-            import joblib
-            return joblib.load(io.BytesIO(data)), {**applies, "sha256": digest}
-        except Exception as exc:
+            return decode(data), {**applies, "sha256": digest}
+        except ValueError as exc:
             raise UserError(f"{path}: cannot be loaded: {exc}") from None
 
     def save_model(self, dataset: Dataset, model: ManipulationModel | None, journal_lines: int | None = None) -> None:
@@ -223,11 +231,11 @@ class Session:
         of the folder synced (the run's end). ``journal_lines``: the journal lines D holds
         (None: as many as the journal has).
         """
-        lines = len(journal.read_points(self.path / journal.JOURNAL)) if journal_lines is None else journal_lines
+        lines = len(self._journal()) if journal_lines is None else journal_lines
         blobs: dict[str, tuple[bytes, dict[str, Any]]] = {
-            DATASET: (joblib_bytes(dataset.to_arrays()), {"points": len(dataset), "journal_lines": lines})}
+            DATASET: (modelfile.dataset_bytes(dataset.to_arrays()), {"points": len(dataset), "journal_lines": lines})}
         if model is not None:
-            blobs[MODEL] = (joblib_bytes(model), {"points": getattr(model, "n_points_", None)})
+            blobs[MODEL] = (modelfile.model_bytes(model), {"points": getattr(model, "n_points_", None)})
         arts = self.manifest["artifacts"]
         if any(name in arts for name in blobs):  # files the manifest lists are replaced: say so first
             for name, (data, extra) in blobs.items():
@@ -245,45 +253,38 @@ class Session:
 
     def _snapshot(self) -> tuple[Dataset | None, int]:
         """The saved dataset (None: none yet) and the number of journal lines it holds."""
-        arrays, entry = self._read_artifact(DATASET)
-        return (None if arrays is None else self._checked_dataset(arrays)), int(entry.get("journal_lines", 0))
+        arrays, entry = self._read_artifact(DATASET, modelfile.dataset_arrays)
+        folded = entry.get("journal_lines", 0)
+        if isinstance(folded, bool) or not isinstance(folded, int) or folded < 0:
+            raise UserError(f"{self.path / MANIFEST}: artifacts.{DATASET}.journal_lines is {folded!r}; the manifest is damaged")
+        return (None if arrays is None else modelfile.checked_dataset(arrays, self.setup, self.path / DATASET)), folded
+
+    def _journal(self) -> list[journal.Point]:
+        return journal.read_points(self.path / journal.JOURNAL, int(self.setup["control_dim"]))
+
+    def _journal_after_snapshot(self) -> tuple[Dataset | None, list[journal.Point]]:
+        saved, folded = self._snapshot()
+        points = self._journal()
+        if len(points) < folded:  # the snapshot holds lines the journal no longer has
+            raise UserError(f"{self.path / journal.JOURNAL}: {len(points)} lines, but {DATASET} was saved with the "
+                            f"first {folded}: the journal was cut short or replaced; restore it from a backup")
+        return saved, points[folded:]
 
     def unsaved_points(self) -> list[journal.Point]:
-        """The journal's points that dataset.joblib does not hold (runs that never saved)."""
-        return journal.read_points(self.path / journal.JOURNAL)[self._snapshot()[1]:]
+        """The journal's points that dataset.npz does not hold (runs that never saved)."""
+        return self._journal_after_snapshot()[1]
 
     def load_dataset(self) -> Dataset | None:
         """D: the saved snapshot and every journal point after it (None: no point yet)."""
-        saved, folded = self._snapshot()
-        tail = journal.read_points(self.path / journal.JOURNAL)[folded:]
+        saved, tail = self._journal_after_snapshot()
         if not tail:
             return saved
         return journal.extend(saved, tail, int(self.setup["control_dim"]))
 
-    def _checked_dataset(self, arrays: Any) -> Dataset:
-        where = self.path / DATASET
-        if not isinstance(arrays, dict) or not {"U", "dZ", "phase"} <= set(arrays):
-            raise UserError(f"{where}: not a selfid dataset")
-        try:
-            U, dZ = np.asarray(arrays["U"], dtype=float), np.asarray(arrays["dZ"], dtype=float)
-            phase = [str(p) for p in np.asarray(arrays["phase"]).ravel()]
-        except (TypeError, ValueError) as exc:
-            raise UserError(f"{where}: not a selfid dataset: {exc}") from None
-        C, dims = self.setup.get("control_dim"), self.setup.get("pom_dims")
-        if U.ndim != 2 or U.shape[1] != C or dZ.ndim != 2 or dZ.shape[1] < (dims or 2) or \
-                not len(U) == len(dZ) == len(phase):
-            raise UserError(f"{where}: arrays of shapes U {U.shape}, dZ {dZ.shape}, phase ({len(phase)},) do not "
-                            f"make a dataset of {C} controls and {dims}-D POM motions")
-        if not (np.all(np.isfinite(U)) and np.all(np.isfinite(dZ))) or set(phase) - {Phase.EXPLORE, Phase.ADAPT, Phase.MPC}:
-            raise UserError(f"{where}: the dataset holds non-finite values or unknown phases")
-        return Dataset(U, dZ, phase)
-
     def load_model(self) -> ManipulationModel | None:
-        model, _ = self._read_artifact(MODEL)
+        model, _ = self._read_artifact(MODEL, modelfile.model_from_bytes)
         if model is None:
             return None
-        if not isinstance(model, ManipulationModel):
-            raise UserError(f"{self.path / MODEL}: not a selfid model")
         s = self.setup
         # the hash says the file is the one saved; this says it fits the session it is in
         if getattr(model, "control_dim_", None) != s.get("control_dim") or model.dims != s.get("pom_dims"):
@@ -318,7 +319,7 @@ class Session:
                 f.write(str(os.getpid()))
                 f.flush()
             # the manifest may have changed while we were not holding the lock
-            self.manifest = self._read_manifest(self.path)
+            self.manifest = self._read_manifest(self.path, self.formats)
             self._mark_stale_runs()
             yield self
         finally:
@@ -333,13 +334,22 @@ class Session:
         return len(self.manifest["runs"]) + 1
 
     def begin_run(self, command: str, info: dict) -> dict:
-        """Register a run (status 'running') and return its entry, with the log path."""
+        """Register a run (status 'running') and return its entry, with the log path. First the
+        room its final record needs is reserved (``.reserve``): on a disk that fills up during the
+        run, ``end_run`` frees it to record the run's status truthfully."""
         n = self.next_run_id()
         name = f"{n:03d}-{command}"
         run = {"id": n, "name": name, "command": command, "started": now(), "finished": None,
                "status": "running", "pid": os.getpid(), "log": f"runs/{name}.mcap", "info": info}
+        size = len(json.dumps(self.manifest)) + len(json.dumps(info))
+        reserve(self.path / RESERVE, 4 * size + (256 << 10))  # the manifest and the summary, twice over
         self.manifest["runs"].append(run)
-        self._save_manifest()
+        try:
+            self._save_manifest()
+        except StorageError:
+            self.manifest["runs"].pop()
+            release(self.path / RESERVE)
+            raise
         sync_folder(self.path)  # on record before the run does anything: after a power loss it reads 'crashed'
         return run
 
@@ -348,13 +358,29 @@ class Session:
 
     def journal(self, run: dict) -> journal.JournalWriter:
         """The writer of the dataset points ``run`` makes."""
-        return journal.JournalWriter(self.path / journal.JOURNAL, int(run["id"]))
+        return journal.JournalWriter(self.path / journal.JOURNAL, int(run["id"]), int(self.setup["control_dim"]))
 
     def end_run(self, run: dict, status: str, metrics: dict) -> None:
+        """Record how the run ended: the manifest, then the summary; on a full disk the room
+        ``begin_run`` reserved is freed for them."""
         run["status"] = status
         run["finished"] = now()
         run["metrics"] = metrics
-        self._save_manifest()
+        try:
+            self._save_manifest()
+        except StorageError:
+            if not release(self.path / RESERVE):
+                raise
+            self._save_manifest()
+        try:
+            self._save_summary(run, status, metrics)
+        except StorageError:
+            if not release(self.path / RESERVE):
+                raise
+            self._save_summary(run, status, metrics)
+        release(self.path / RESERVE)
+
+    def _save_summary(self, run: dict, status: str, metrics: dict) -> None:
         summary_path = self.path / SUMMARY
         try:
             summary = json.loads(summary_path.read_text())
@@ -365,23 +391,3 @@ class Session:
                                 "status": status, "started": run["started"], "finished": run["finished"],
                                 "info": run["info"], "metrics": metrics})
         atomic_write_json(summary_path, summary)
-
-
-def pid_alive(pid: Any) -> bool:
-    if not isinstance(pid, int) or pid <= 0:
-        return False
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:  # a zombie (exited, not yet reaped: its parent was killed) is not alive
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except (OSError, IndexError):
-        return True
-
-
-_pid_alive = pid_alive  # the older name
