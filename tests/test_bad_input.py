@@ -74,7 +74,7 @@ def test_bad_files(case, tmp_path, cli):
 
 def test_numbers_in_e_notation_are_numbers(tmp_path, cli):
     bad = tmp_path / "cfg.yaml"
-    bad.write_text("algorithm:\n  loop:\n    gamma: 1.0e9\n    waypoint_spacing: not-a-number\n")
+    bad.write_text("algorithm:\n  loop:\n    gamma: 1.0e1\n    waypoint_spacing: not-a-number\n")
     code, out, err = cli("trace", "square", "--session", tmp_path / "s", "--create", "--config", bad, "-q")
     _one_line(code, out, err, "bad" if False else "cfg.yaml:4: algorithm.loop.waypoint_spacing: expected a number")
 

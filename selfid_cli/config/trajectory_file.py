@@ -38,10 +38,14 @@ _KEYS = ("name", "units", "frame", "mode", "keypoints", "description")
 _TASK_KEYS = ("name", "description", "waypoints")
 MODES = ("path", "waypoints")
 MAX_MM = 1000.0  # keypoints are offsets of an object in a hand: a metre is already absurd
+MIN_SEGMENT_MM = 0.05  # a scaled path whose every segment is shorter is below the POM's noise (0.1 mm std)
+MAX_KEYPOINTS = 10_000  # each is up to max_steps_per_keypoint MPC steps (60): 600,000 steps is days on a hand
 
 
 def _number(v) -> bool:
-    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+    # an int beyond 1e300 would overflow float(); any beyond MAX_MM is refused by the caller
+    return not isinstance(v, bool) and (isinstance(v, float) and math.isfinite(v) or
+                                        isinstance(v, int) and abs(v) < 10 ** 300)
 
 
 def _name(doc: YamlDoc, data: dict, default_name: str) -> str:
@@ -70,6 +74,8 @@ def _parse_keypoints(doc: YamlDoc, data: dict, default_name: str) -> tuple[Traje
     kps = data["keypoints"]
     if not isinstance(kps, list) or not kps:
         raise doc.error(("keypoints",), "expected a non-empty list of [x, y] pairs in mm")
+    if len(kps) > MAX_KEYPOINTS:
+        raise doc.error(("keypoints",), f"{len(kps)} keypoints (at most {MAX_KEYPOINTS})")
     rows = []
     relative = frame == "relative"
     prev = [0.0, 0.0] if relative else None
@@ -100,11 +106,15 @@ def _parse_task(doc: YamlDoc, data: dict, default_name: str) -> tuple[Trajectory
     wps = data["waypoints"]
     if not isinstance(wps, list) or not wps:
         raise doc.error(("waypoints",), "expected a non-empty list of [x, y, z] in metres")
+    if len(wps) > MAX_KEYPOINTS:
+        raise doc.error(("waypoints",), f"{len(wps)} waypoints (at most {MAX_KEYPOINTS})")
     rows = []
     for i, wp in enumerate(wps):
         path = ("waypoints", i)
         if not isinstance(wp, list) or len(wp) != 3 or not all(_number(v) for v in wp):
             raise doc.error(path, f"expected [x, y, z] in metres (finite numbers), got {wp!r}")
+        if any(abs(v) > MAX_MM / 1000.0 for v in wp[:2]):
+            raise doc.error(path, f"{wp!r} m is beyond any in-hand motion (at most {MAX_MM / 1000.0:g} m)")
         if abs(wp[2]) > 1e-9:
             raise doc.error(path, f"z = {wp[2]} m: the hand moves the object in the camera's x-y plane only, "
                                   "so z must be 0")
@@ -126,6 +136,13 @@ def parse_trajectory(doc: YamlDoc, default_name: str, scale: float = 1.0, mode: 
         traj = Trajectory(traj.name, traj.keypoints, traj.relative, mode=_mode(mode))
     if scale != 1.0:
         traj = traj.scaled(scale)
+        far = int(np.argmax(np.abs(traj.keypoints).max(axis=1)))
+        if np.abs(traj.keypoints[far]).max() > MAX_MM:
+            raise doc.error((field, far), f"{np.abs(traj.keypoints[far]).max():.4g} mm after --scale {scale:g} is beyond "
+                                        f"any in-hand motion (at most {MAX_MM:g} mm)")
+        if traj.relative and traj.max_segment() < MIN_SEGMENT_MM:
+            raise doc.error((field,), f"after --scale {scale:g} no segment is longer than {traj.max_segment():.3g} mm: "
+                                      f"below the camera's resolution ({MIN_SEGMENT_MM:g} mm), nothing to trace")
     if box is not None and (task or traj.mode == "waypoints"):
         i = traj.outside_box(box)
         if i is not None:

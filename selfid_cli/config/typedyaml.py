@@ -75,6 +75,10 @@ class _FastLoader(yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader
 _FastLoader.yaml_implicit_resolvers = _Loader.yaml_implicit_resolvers
 
 
+MAX_BYTES = 16 << 20  # a configuration, trajectory, object or experiment file; 10^5 keypoints are ~3 MB
+MAX_NODES = 500_000  # YAML values once aliases are expanded (10^4 keypoints are 3 x 10^4): a billion-laughs file stops here
+
+
 def _parse(text: str, source: str, loader_cls: type) -> YamlDoc:
     loader = loader_cls(text)
     try:
@@ -82,7 +86,7 @@ def _parse(text: str, source: str, loader_cls: type) -> YamlDoc:
         lines: dict[tuple, int] = {}
         if node is not None:
             lines[()] = node.start_mark.line + 1
-            _collect_lines(node, (), lines, source)
+            _collect_lines(node, (), lines, source, frozenset(), [0])
         data = loader.construct_document(node) if node is not None else None
     finally:
         loader.dispose()
@@ -104,12 +108,18 @@ def parse_yaml(text: str, source: str) -> YamlDoc:
         raise ConfigError(source, f"not valid YAML: {exc}") from None
     except RecursionError:
         raise ConfigError(source, "not valid YAML: a self-referencing alias (or nesting too deep)") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ConfigError(source, f"not valid YAML: {str(exc).splitlines()[0][:120]}") from None
 
 
 def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int], source: str,
-                   seen: frozenset = frozenset()) -> None:
+                   seen: frozenset, count: list[int]) -> None:
     if id(node) in seen:  # an alias of one of its own ancestors
         raise ConfigError(source, "not valid YAML: a self-referencing alias", line=node.start_mark.line + 1)
+    count[0] += 1
+    if count[0] > MAX_NODES:
+        raise ConfigError(source, f"more than {MAX_NODES} values once its aliases are expanded (at most {MAX_NODES}); "
+                                  "an alias repeated within aliases?", line=node.start_mark.line + 1)
     seen = seen | {id(node)}
     if isinstance(node, yaml.MappingNode):
         keys: set = set()
@@ -119,24 +129,33 @@ def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int], source
                 raise ConfigError(source, f"duplicate key {key!r}", line=key_node.start_mark.line + 1)
             keys.add(key)
             lines[path + (key,)] = key_node.start_mark.line + 1
-            _collect_lines(value_node, path + (key,), lines, source, seen)
+            _collect_lines(value_node, path + (key,), lines, source, seen, count)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             lines[path + (i,)] = item.start_mark.line + 1
-            _collect_lines(item, path + (i,), lines, source, seen)
+            _collect_lines(item, path + (i,), lines, source, seen, count)
 
 
 def load_yaml(path: str | Path) -> YamlDoc:
     """Read and parse a YAML file; a missing or unreadable file is a ``ConfigError``."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        if p.exists() and not p.is_dir() and not p.is_file():
+            raise ConfigError(str(p), "not a regular file (a device or a pipe), expected a YAML file")
+        with open(p, "rb") as f:
+            data = f.read(MAX_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(str(p), "file not found") from None
     except IsADirectoryError:
         raise ConfigError(str(p), "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(p), f"cannot read: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(str(p), f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_BYTES:
+        raise ConfigError(str(p), f"larger than {MAX_BYTES >> 20} MB (at most {MAX_BYTES >> 20} MB for a YAML file)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(p), f"not UTF-8 text (byte {exc.start}); expected a YAML file") from None
     return parse_yaml(text, str(p))
 
 

@@ -40,9 +40,9 @@ class ControllerParams:
 
     kind: ControllerKind = param(
         default="mpc", help="mpc (Alg. 3, the paper's), broyden (Broyden-updated Jacobian), jacobian (windowed affine fit)")
-    lookahead: int = param(default=2, help="broyden, jacobian: aim at the waypoint this far past the nearest one", ge=1)
+    lookahead: int = param(default=2, help="broyden, jacobian: aim at the waypoint this far past the nearest one (at most 1000)", ge=1, le=1000)
     damping: float = param(default=0.02, help="broyden, jacobian: damped least squares, lambda^2 in mm^2", ge=0)
-    window: int = param(default=12, help="jacobian: the affine model is fitted on this many most recent steps", ge=3)
+    window: int = param(default=12, help="jacobian: the affine model is fitted on this many most recent steps (3-10^4)", ge=3, le=10_000)
 
 
 @dataclasses.dataclass(frozen=True)

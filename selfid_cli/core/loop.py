@@ -40,7 +40,7 @@ from selfid_cli.core.waypoints import WaypointParams, WaypointResult, trace_wayp
 class ExplorationParams:
     """Exploratory actions (Alg. 2)."""
 
-    l: float = param(default=2.0, help="random exploratory controls are uniform in [-l, l]^C, action units", gt=0)
+    l: float = param(default=2.0, help="random exploratory controls are uniform in [-l, l]^C, action units (at most 50: a sixth of the sim's 280-unit travel)", gt=0, le=50)
     density_fraction: float = param(
         default=0.25, help="share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
     mirrored: bool = param(default=True, help="random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
@@ -56,11 +56,11 @@ class ExplorationParams:
 class LoopParams:
     """Alg. 1."""
 
-    alpha: float = param(default=1.0, help="a keypoint is reached when the POM is within alpha of it, mm", gt=0)
-    gamma: float = param(default=2.0, help="manipulation error that triggers a model update, mm", gt=0)
-    b: int = param(default=3, help="adapting actions per model update", ge=0)
-    waypoint_spacing: float = param(default=0.25, help="largest distance between consecutive waypoints of W_i, mm", gt=0)
-    max_steps_per_keypoint: int = param(default=60, help="MPC steps allowed per keypoint before the trace stops (status step_budget)", ge=1)
+    alpha: float = param(default=1.0, help="a keypoint is reached when the POM is within alpha of it, mm (at most 100: beyond any in-hand path)", gt=0, le=100)
+    gamma: float = param(default=2.0, help="manipulation error that triggers a model update, mm (at most 100)", gt=0, le=100)
+    b: int = param(default=3, help="adapting actions per model update (1-50: an update adds at least one point, Alg. 1 line 9; to never update raise gamma)", ge=1, le=50)
+    waypoint_spacing: float = param(default=0.25, help="largest distance between consecutive waypoints of W_i, mm (at most 100)", gt=0, le=100)
+    max_steps_per_keypoint: int = param(default=60, help="MPC steps allowed per keypoint before the trace stops (status step_budget; at most 10^5)", ge=1, le=100_000)
     log_all_rollouts: bool = param(default=False, help="log all Q rollouts at each MPC step, not only the chosen one")
 
 

@@ -54,7 +54,7 @@ class ModelParams:
         default="affine", help="GP prior mean: 'constant' (paper: plain GPR) or 'affine' (GP on the residual of a least-squares affine fit)")
     fitter: Literal["selfid", "sklearn"] = param(
         default="selfid", help="who fits the hyperparameters: 'selfid' (core/gpfit.py) or 'sklearn' (GaussianProcessRegressor; same numbers, slower)")
-    restarts: int = param(default=3, help="optimizer restarts of the GP marginal likelihood", ge=0)
+    restarts: int = param(default=3, help="optimizer restarts of the GP marginal likelihood (at most 100: each is a full L-BFGS-B run)", ge=0, le=100)
     pom_dims: Literal[2, 3] = param(
         default=2, help="POM coordinates modelled: 2 (x, y: the plane the object moves in) or 3 (x, y, z as in the paper's R^3)")
     length_scale_bounds: tuple[float, float] = param(

@@ -42,16 +42,16 @@ class Model(Protocol):
 class MPCParams:
     """Alg. 3's hyperparameters."""
 
-    Q: int = param(default=50, help="number of simulated rollouts", ge=1)
-    K: int = param(default=5, help="maximum prediction horizon (steps)", ge=1)
-    sigma: float = param(default=0.1, help="MPC optimization scale, action units", ge=0)
+    Q: int = param(default=50, help="number of simulated rollouts (at most 10^4: Q x K predictions a step; the paper uses 50)", ge=1, le=10_000)
+    K: int = param(default=5, help="maximum prediction horizon (steps; at most 100: the paper uses 5)", ge=1, le=100)
+    sigma: float = param(default=0.1, help="MPC optimization scale, action units (at most 10: five times the exploration's own actions, l = 2; the paper sweeps 0.02-0.3)", ge=0, le=10)
     noise: Literal["std", "variance"] = param(
         default="std", help="how sigma sets the rollout noise xi: 'std' -> N(0, sigma^2 I); 'variance' -> N(0, sigma I) as printed in the paper")
     aim_offset: int = param(
-        default=1, help="waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0)", ge=0)
+        default=1, help="waypoint the k-th rollout control aims at: w^{j*+k+aim_offset} (paper: 0; at most the horizon's 100)", ge=0, le=100)
     uncertainty_weight: float = param(
         default=0.0, help="add weight x (the forward model's posterior std at each rollout control) to a rollout's cost: "
-                          "rollouts through regions the data do not cover cost more (0: the paper's Eq. 9)", ge=0)
+                          "rollouts through regions the data do not cover cost more (0: the paper's Eq. 9; at most 1000)", ge=0, le=1000)
     clip_to_bounds: bool = param(
         default=True, help="clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 

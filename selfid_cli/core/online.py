@@ -27,12 +27,12 @@ class LearningParams:
     paper, whose models change only at an update)."""
 
     online: bool = param(default=True, help="executed MPC steps join the data the models are conditioned on (paper: false)")
-    window: int = param(default=30, help="the models see at most this many of the latest MPC steps", ge=1)
+    window: int = param(default=30, help="the models see at most this many of the latest MPC steps (at most 10^4: the GP's O(n^3) fit)", ge=1, le=10_000)
     reoptimize_every: int = param(
         default=0, help="re-optimise the hyperparameters (warm-started) every this many online points; 0: never", ge=0)
     forget: bool = param(default=False, help="after two surprising steps, drop old points the recent motions contradict")
-    forget_mm: float = param(default=0.4, help="a step is a surprise when its motion misses the prediction by more, mm", gt=0)
-    recent: int = param(default=6, help="forgetting: the steps that stand for the new behaviour", ge=3)
+    forget_mm: float = param(default=0.4, help="a step is a surprise when its motion misses the prediction by more, mm (at most 100)", gt=0, le=100)
+    recent: int = param(default=6, help="forgetting: the steps that stand for the new behaviour (3-1000)", ge=3, le=1000)
 
 
 class OnlineLearner:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from typing import Any, Literal, TypeVar, Union, cast, dataclass_transform, get_args, get_origin, get_type_hints
 
 T = TypeVar("T")
+MAX_INT = 2 ** 63  # an integer parameter fits a signed 64-bit field (numpy's, JSON readers'); more is a typo
 
 
 def param(default: Any = dataclasses.MISSING, help: str = "", *, ge: float | None = None,
@@ -113,10 +114,14 @@ def check_value(tp: Any, value: Any, path: tuple) -> Any:
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ParamError(path, f"expected an integer, got {value!r}")
+        if abs(value) > MAX_INT:
+            raise ParamError(path, f"an integer of {len(str(abs(value)))} digits (at most {MAX_INT:.3g} in magnitude)")
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParamError(path, f"expected a number, got {value!r}")
+        if isinstance(value, int) and abs(value) > MAX_INT:
+            raise ParamError(path, f"an integer of {len(str(abs(value)))} digits (at most {MAX_INT:.3g} in magnitude)")
         if not math.isfinite(value):
             raise ParamError(path, f"expected a finite number, got {value!r}")
         return float(value)

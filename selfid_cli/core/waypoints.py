@@ -33,9 +33,9 @@ if TYPE_CHECKING:  # the runner drives this module; imported for the type only
 class WaypointParams:
     """The waypoints mode of a trace (stop on a point)."""
 
-    tolerance_mm: float = param(default=0.5, help="a waypoint is settled when the POM stays within this of it, mm", gt=0)
-    hold_steps: int = param(default=3, help="consecutive MPC steps within the tolerance that settle a waypoint", ge=1)
-    max_steps: int = param(default=60, help="MPC steps allowed per waypoint; then its final error is recorded as it is", ge=1)
+    tolerance_mm: float = param(default=0.5, help="a waypoint is settled when the POM stays within this of it, mm (at most 100)", gt=0, le=100)
+    hold_steps: int = param(default=3, help="consecutive MPC steps within the tolerance that settle a waypoint (at most 1000)", ge=1, le=1000)
+    max_steps: int = param(default=60, help="MPC steps allowed per waypoint; then its final error is recorded as it is (at most 10^5)", ge=1, le=100_000)
     box_mm: tuple[float, float] = param(
         default=(14.4, 12.8), help="width and height of the reachable box centred on the start POM, mm (what `selfid plant "
                                    "check` reports as the largest box around the start; default: the smallest it measured "

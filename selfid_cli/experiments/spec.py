@@ -11,7 +11,7 @@ import dataclasses
 import itertools
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from selfid_cli.config.resources import resolve
 from selfid_cli.config.run import apply_paths
@@ -21,34 +21,51 @@ from selfid_cli.errors import ConfigError, UserError
 from selfid_cli.experiments.axes import SHORTHAND, block_axes, check_conflicts, combinations, fmt, label
 
 
+def _no_empty_axis(spec: Any) -> None:
+    """Every axis of a grid has a value: an empty list would make no cells (and a sweep of nothing)."""
+    for f in dataclasses.fields(spec):
+        value = getattr(spec, f.name)
+        if isinstance(value, tuple) and not value:
+            raise ParamError(f.name, "an empty list makes no cells: give at least one value")
+    for path, values in getattr(spec, "axes", {}).items():
+        if not values:
+            raise ParamError(("axes", path), "an empty list makes no cells: give at least one value")
+
+
 @params
 class GridSpec:
     variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
     object: tuple[str, ...] = param(default=("orange_cube",), help="objects (names or paths)")
     trajectory: tuple[str, ...] = param(default=("square",), help="trajectories (names or paths)")
-    initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions", ge=2)
+    initial: tuple[int, ...] = param(default=(20,), help="initial exploratory actions (2-10000, as --initial)", ge=2, le=10_000)
     sigma: tuple[float, ...] | None = param(default=None, help="shorthand for the axis algorithm.mpc.sigma "
                                             "(MPC optimization scale, action units); none: the cell's configuration's", ge=0)
     mode: tuple[str, ...] = param(default=("",), help="trace modes: path, waypoints ('': the trajectory file's)")
     axes: dict[str, list] = param(default_factory=dict, help="configuration paths to the values to sweep, e.g. "
                                   "{algorithm.learning.window: [20, 50], sim.profile: [ideal, hardware]}")
-    repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...)", ge=1)
+    repeats: int = param(default=1, help="repeats of each cell (seeds seed0, seed0 + 1, ...; at most 10^4)", ge=1, le=10_000)
     seed0: int = param(default=0, help="seed of the first repeat", ge=0)
     condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
+
+    def __post_init__(self) -> None:
+        _no_empty_axis(self)
 
 
 @params
 class TransferSpec:
     source_object: str = param(default="orange_cube", help="object the source models are explored on")
-    source_initial: int = param(default=25, help="initial exploratory actions of the source sessions", ge=2)
+    source_initial: int = param(default=25, help="initial exploratory actions of the source sessions (2-10000)", ge=2, le=10_000)
     objects: tuple[str, ...] = param(default=("pill_bottle",), help="target objects")
     trajectory: tuple[str, ...] = param(default=("square",), help="trajectories traced on each target")
     variant: tuple[str, ...] = param(default=("default",), help="algorithm variants: default, paper or one defined under 'variants'")
     sigma: tuple[float, ...] | None = param(default=None, help="shorthand for the axis algorithm.mpc.sigma", ge=0)
     axes: dict[str, list] = param(default_factory=dict, help="configuration paths to the values to sweep (as grid.axes)")
-    repeats: int = param(default=1, help="repeats (each with its own source session)", ge=1)
+    repeats: int = param(default=1, help="repeats (each with its own source session; at most 10^4)", ge=1, le=10_000)
     seed0: int = param(default=0, help="seed of the first repeat", ge=0)
     condition: tuple[str, ...] = param(default=("",), help="conditions defined under 'conditions' ('': none)")
+
+    def __post_init__(self) -> None:
+        _no_empty_axis(self)
 
 
 @params

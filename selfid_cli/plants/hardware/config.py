@@ -41,8 +41,8 @@ class ServoConfig:
     force_limit: float = param(default=0.4, help="current (XM) or torque (MX/RX) limit, fraction of stall", gt=0, le=1)
     profile_velocity_rpm: float = param(default=30.0, help="servo speed limit while moving to a goal, rev/min (XM: Profile Velocity)", gt=0)
     approach_rpm: float = param(default=5.0, help="speed of the first move of a servo found outside its calibrated travel at start (to the travel's end, with a warning), rev/min", gt=0)
-    degrees_per_unit: float = param(default=1.0, help="one action unit is this many degrees of servo rotation", gt=0)
-    max_step_units: float = param(default=8.0, help="largest increment of a control per step, action units (larger requests are clipped)", gt=0)
+    degrees_per_unit: float = param(default=1.0, help="one action unit is this many degrees of servo rotation (at most 36: 10 units a turn)", gt=0, le=36)
+    max_step_units: float = param(default=8.0, help="largest increment of a control per step, action units (larger requests are clipped; at most 90)", gt=0, le=90)
     grasp_floor: float = param(
         default=0.0, help="stop the run (status grasp_weak) when, after a step, the servos of a control load less than this "
         "fraction of force_limit: the grasp is weakening (0: never; `selfid hardware check --jog` shows the loads a grasp "
@@ -95,9 +95,9 @@ class CameraConfig:
 class TrackerConfig:
     family: str = param(default="tag36h11", help="AprilTag family")
     tag_id: int = param(default=0, help="id of the tag on the object: its centre is the POM", ge=0)
-    tag_size_mm: float = param(default=30.0, help="edge of the tag's black square, mm", gt=0)
-    frames_per_observation: int = param(default=5, help="POM = mean over this many frames after each step", ge=1)
-    max_retry_frames: int = param(default=30, help="frames to try before 'tag lost' stops the run", ge=1)
+    tag_size_mm: float = param(default=30.0, help="edge of the tag's black square, mm (at most 200: on an object the hand holds)", gt=0, le=200)
+    frames_per_observation: int = param(default=5, help="POM = mean over this many frames after each step (at most 1000)", ge=1, le=1000)
+    max_retry_frames: int = param(default=30, help="frames to try before 'tag lost' stops the run (at most 10^4)", ge=1, le=10_000)
     max_hamming: int = param(default=0, help="bit errors accepted in a detection", ge=0)
     min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ambiguous and ignored", ge=0)
     quad_decimate: float = param(default=2.0, help="pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)

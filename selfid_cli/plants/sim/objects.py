@@ -40,7 +40,7 @@ class ShapeConfig:
     depth_mm: float | None = param(default=None, help="ellipse, rounded_rectangle: extent away from the palm (y), mm", gt=0)
     corner_radius_mm: float = param(default=0.0, help="rounded_rectangle: corner radius, mm", ge=0)
     vertices_mm: tuple[tuple[float, float], ...] | None = param(default=None, help="polygon: convex, counter-clockwise vertices, mm")
-    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="position of this shape's centre in the object frame, mm")
+    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="position of this shape's centre in the object frame, mm (within 150 mm)", ge=-150, le=150)
     angle_deg: float = param(default=0.0, help="rotation of this shape in the object frame, degrees")
 
     def __post_init__(self) -> None:
@@ -93,8 +93,8 @@ class ShapeConfig:
 
 @params
 class TagConfig:
-    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="POM (tag centre) in the object frame, mm")
-    height_mm: float = param(default=60.0, help="tag height above the fingers' plane: the POM's z, mm", ge=0)
+    offset_mm: tuple[float, float] = param(default=(0.0, 0.0), help="POM (tag centre) in the object frame, mm (within 150 mm: on the object, whose size is at most MAX_SIZE_MM)", ge=-150, le=150)
+    height_mm: float = param(default=60.0, help="tag height above the fingers' plane: the POM's z, mm (at most 500: the camera looks down on the hand)", ge=0, le=500)
 
 
 @params
@@ -105,8 +105,8 @@ class ObjectConfig:
     description: str = param(default="", help="what real object this is and how the shape approximates it")
     shape: ShapeConfig | None = param(default=None, help="a single convex shape (or use parts)")
     parts: tuple[ShapeConfig, ...] = param(default=(), help="a compound object: several convex shapes")
-    mass_kg: float = param(default=0.05, help="mass, kg", gt=0)
-    friction: float = param(default=1.0, help="sliding friction coefficient against the finger pads", gt=0)
+    mass_kg: float = param(default=0.05, help="mass, kg (at most 5: many times what a Model O holds in-hand; the shipped objects weigh 0.03-0.15)", gt=0, le=5)
+    friction: float = param(default=1.0, help="sliding friction coefficient against the finger pads (at most 5: rubber on rubber is about 1-2)", gt=0, le=5)
     tag: TagConfig = param(default_factory=TagConfig, help="the AprilTag whose centre is the POM")
     place_y_mm: float | None = param(default=None, help="where the object's reference point is held, mm from the palm (default: hand.grasp_y_mm)", gt=0)
     reach_mm: tuple[tuple[float, float], ...] | None = param(
