@@ -61,11 +61,12 @@ def summary_lines(outcome) -> list[str]:
              f"backend {info.get('backend')}   object {info.get('object')}"]
     status = m.get("status")
     reason = f" ({m['reason']})" if m.get("reason") else ""
+    steps = "MPC steps" if info.get("controller", "mpc") == "mpc" else f"{info.get('controller')} steps"
     lines.append(f"status    {status}{reason}")
     if m.get("waypoints"):
         scale = f"   scale {info.get('scale'):g}" if info.get("scale", 1.0) != 1.0 else ""
         lines.append(f"waypoints {m.get('waypoints_settled')}/{m.get('keypoints_total')} settled"
-                     f"   trajectory {info.get('trajectory')}{scale}   {m['waypoint_steps_mean']:.1f} MPC steps per waypoint")
+                     f"   trajectory {info.get('trajectory')}{scale}   {m['waypoint_steps_mean']:.1f} {steps} per waypoint")
         lines.append(f"final     mean {_mm(m.get('waypoint_error_mean_mm'))}  max {_mm(m.get('waypoint_error_max_mm'))}"
                      "  (measured POM to the waypoint when recorded)")
         if m.get("waypoint_error_true_mean_mm") is not None:
@@ -77,9 +78,11 @@ def summary_lines(outcome) -> list[str]:
         if m.get("error_true_mean_mm") is not None:
             lines.append(f"          mean {_mm(m.get('error_true_mean_mm'))}  max {_mm(m.get('error_true_max_mm'))}  (true POM)")
     lines.append(f"actions   {m.get('explore_actions', 0)} exploratory, {m.get('adapt_actions', 0)} adapting "
-                 f"({m.get('updates', 0)} updates), {m.get('mpc_steps', 0)} MPC steps; dataset {m.get('dataset_points', 0)} points")
+                 f"({m.get('updates', 0)} updates), {m.get('mpc_steps', 0)} {steps}; dataset {m.get('dataset_points', 0)} points")
     if m.get("wall_time_s") is not None:
         lines.append(f"time      {m['wall_time_s']:.2f} s  (plant {m.get('time_plant_s', 0):.2f} s, "
                      f"model fitting {m.get('time_fit_s', 0):.2f} s, MPC {m.get('time_mpc_s', 0):.2f} s)")
+    if m.get("joined") is False:
+        lines.append("dataset   not joined: this run's points are not in the session (--apart, or another backend)")
     lines.append(f"log       {outcome.log}")
     return lines

@@ -3,7 +3,9 @@
 * A file that is not a selfid log -- empty, not MCAP, corrupt before its end, holding no run --
   is *bad*: the report names each one and refuses (``BadLogs``, exit 2) unless asked to skip
   them (``--skip-bad``), when it names each one it skipped. A log cut short by a killed run is not
-  bad: it is read up to its tear and reported, marked incomplete.
+  bad: it is read up to its tear and reported, marked incomplete. A log that stops short although
+  its session's manifest records the run as ended (the log is closed before that record is made)
+  was cut afterwards: it is bad, damaged.
 * The same run reached twice -- one file through two paths (a relative and an absolute one, a
   symlink), or a copy of it -- counts once; the copies are named.
 * Runs of different experiments (sweeps) are not pooled into one table unless asked (``--pool``):
@@ -80,6 +82,17 @@ def _sweep_of(path: Path, cache: dict) -> str:
     return ""
 
 
+def _recorded_end(path: Path) -> str | None:
+    """How the session a log lies in (SESSION/runs/NAME.mcap) records its run as ended, or None
+    (no session, or the run still 'running': its writer may have been killed)."""
+    try:
+        runs = json.loads((path.parent.parent / "manifest.json").read_text()).get("runs", [])
+        status = next(r.get("status") for r in runs if isinstance(r, dict) and r.get("log") == f"runs/{path.name}")
+    except (OSError, ValueError, AttributeError, StopIteration):
+        return None
+    return status if isinstance(status, str) and status not in ("running", "crashed") else None
+
+
 def collect(inputs: list[str], skip_bad: bool = False, pool: bool = False) -> Collected:
     runs: list[Run] = []
     bad: list[str] = []
@@ -88,7 +101,12 @@ def collect(inputs: list[str], skip_bad: bool = False, pool: bool = False) -> Co
     sweeps: dict = {}
     for path in find_logs(inputs):
         try:
-            run = load_run(path, scan_log(path))
+            scan = scan_log(path)
+            ended = None if scan.finished or path.parent.name != "runs" else _recorded_end(path)
+            if ended is not None:
+                raise LogError(f"{path}: damaged: it stops at byte {scan.torn_at}, but its session records the run as "
+                               f"{ended}, and a run's log is finished before that is recorded")
+            run = load_run(path, scan)
         except LogError as exc:
             bad.append(str(exc))
             continue
