@@ -21,20 +21,20 @@ class CameraEffect:
     the POM on the frame (noise, pose dependence, quantization and failed detections included)."""
 
     enabled: bool = param(default=True, help="measure the POM with the rendered camera and the tracker (else Gaussian noise)")
-    width: int = param(default=1024, help="image width, px (the paper's camera: 1024 x 512)", gt=0)
-    height: int = param(default=512, help="image height, px", gt=0)
-    fx: float = param(default=760.0, help="focal length, px (a 68 degree horizontal field of view at 1024 px)", gt=0)
-    distance_mm: float = param(default=350.0, help="camera to the tag's plane along the optical axis, mm", gt=0)
-    tag_size_mm: float = param(default=25.0, help="edge of the tag's black square, mm", gt=0)
-    noise_std: float = param(default=3.0, help="exposure (read and shot) noise per pixel, gray levels of 255", ge=0)
-    blur_px: float = param(default=0.8, help="optical blur, Gaussian sigma in px", ge=0)
+    width: int = param(default=1024, help="image width, px (the paper's camera: 1024 x 512) (at most 8192: an 8K camera)", gt=0, le=8192)
+    height: int = param(default=512, help="image height, px (at most 8192: an 8K camera)", gt=0, le=8192)
+    fx: float = param(default=760.0, help="focal length, px (a 68 degree horizontal field of view at 1024 px) (at most 100000: a 0.6 degree field of view)", gt=0, le=100000)
+    distance_mm: float = param(default=350.0, help="camera to the tag's plane along the optical axis, mm (at most 5000: a camera over a hand)", gt=0, le=5000)
+    tag_size_mm: float = param(default=25.0, help="edge of the tag's black square, mm (at most 200: a tag on an object in a hand)", gt=0, le=200)
+    noise_std: float = param(default=3.0, help="exposure (read and shot) noise per pixel, gray levels of 255 (at most 255: the gray range)", ge=0, le=255)
+    blur_px: float = param(default=0.8, help="optical blur, Gaussian sigma in px (at most 100: a frame's blur)", ge=0, le=100)
     contrast: float = param(default=0.8, help="tag contrast: 1 is black on white, less under uneven light", gt=0, le=1)
-    supersample: int = param(default=2, help="render at this many times the resolution and average down (pixel integration)", ge=1)
-    roi_px: int = param(default=96, help="the tracker looks at a square of this size around its last sighting, px", ge=32)
-    frames_per_observation: int = param(default=3, help="POM = mean over this many frames after each step", ge=1)
-    max_retry_frames: int = param(default=10, help="frames without a detection before 'tag lost' stops the run", ge=1)
-    quad_decimate: float = param(default=2.0, help="the tracker's pupil-apriltags quad_decimate", ge=1)
-    min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ignored", ge=0)
+    supersample: int = param(default=2, help="render at this many times the resolution and average down (pixel integration) (at most 8: 64 renders a frame)", ge=1, le=8)
+    roi_px: int = param(default=96, help="the tracker looks at a square of this size around its last sighting, px (at most 8192: a frame)", ge=32, le=8192)
+    frames_per_observation: int = param(default=3, help="POM = mean over this many frames after each step (at most 1000: frames a step)", ge=1, le=1000)
+    max_retry_frames: int = param(default=10, help="frames without a detection before 'tag lost' stops the run (at most 10000: frames a step)", ge=1, le=10000)
+    quad_decimate: float = param(default=2.0, help="the tracker's pupil-apriltags quad_decimate (at most 64: pupil-apriltags' decimation)", ge=1, le=64)
+    min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ignored (at most 10000: any detection)", ge=0, le=10000)
 
 
 @params
@@ -43,10 +43,10 @@ class CalibrationEffect:
     session (drawn from the session's seed), and the POM is measured in its frame."""
 
     enabled: bool = param(default=True, help="mount the camera with a random error (else exactly above, aligned)")
-    tilt_deg: float = param(default=3.0, help="rotation error about the camera's x and y axes, each uniform in +-, degrees", ge=0)
-    yaw_deg: float = param(default=5.0, help="rotation error about the optical axis, uniform in +-, degrees", ge=0)
-    distance_mm: float = param(default=20.0, help="working-distance error, uniform in +-, mm", ge=0)
-    offset_mm: float = param(default=15.0, help="where the optical axis meets the hand, each axis uniform in +-, mm", ge=0)
+    tilt_deg: float = param(default=3.0, help="rotation error about the camera's x and y axes, each uniform in +-, degrees (at most 90: a camera looking at the hand)", ge=0, le=90)
+    yaw_deg: float = param(default=5.0, help="rotation error about the optical axis, uniform in +-, degrees (at most 180: a half turn)", ge=0, le=180)
+    distance_mm: float = param(default=20.0, help="working-distance error, uniform in +-, mm (at most 5000: a camera over a hand)", ge=0, le=5000)
+    offset_mm: float = param(default=15.0, help="where the optical axis meets the hand, each axis uniform in +-, mm (at most 500: a hand's size)", ge=0, le=500)
 
 
 @params
@@ -57,8 +57,8 @@ class ServoEffect:
     both profiles: it is part of actuator.stiffness_N_per_mm."""
 
     enabled: bool = param(default=True, help="spool positions lag their targets on every reversal")
-    backlash_units: float = param(default=0.25, help="gear backlash at the horn, degrees (= action units); XM430 e-Manual: 15 arcmin", ge=0)
-    deadband_units: float = param(default=0.2, help="position-loop deadband, +- degrees around the goal", ge=0)
+    backlash_units: float = param(default=0.25, help="gear backlash at the horn, degrees (= action units); XM430 e-Manual: 15 arcmin (at most 90: a quarter turn)", ge=0, le=90)
+    deadband_units: float = param(default=0.2, help="position-loop deadband, +- degrees around the goal (at most 90: a quarter turn)", ge=0, le=90)
 
 
 @params
@@ -67,8 +67,8 @@ class FrictionEffect:
     finger's position depends on the direction it came from (hysteresis)."""
 
     enabled: bool = param(default=True, help="add tendon and joint friction")
-    tendon_N: float = param(default=1.0, help="friction along one finger's tendon, N (coupled fingers: times their number)", ge=0)
-    joint_Nm: float = param(default=0.004, help="friction in each joint, N m (coupled fingers: times their number)", ge=0)
+    tendon_N: float = param(default=1.0, help="friction along one finger's tendon, N (coupled fingers: times their number) (at most 1000: a servo's force)", ge=0, le=1000)
+    joint_Nm: float = param(default=0.004, help="friction in each joint, N m (coupled fingers: times their number) (at most 100: a servo's torque)", ge=0, le=100)
 
 
 @params
@@ -76,9 +76,9 @@ class RegraspEffect:
     """5. A new grasp each run: a person hands the object in a little differently every time."""
 
     enabled: bool = param(default=True, help="vary placement, orientation and squeeze per run (seeded)")
-    offset_mm: float = param(default=3.0, help="where the object is handed in, each axis uniform in +-, mm", ge=0)
-    angle_deg: float = param(default=10.0, help="its orientation, uniform in +-, degrees", ge=0)
-    preload_units: float = param(default=8.0, help="squeeze after contact, uniform in +- around grasp.preload_units, action units", ge=0)
+    offset_mm: float = param(default=3.0, help="where the object is handed in, each axis uniform in +-, mm (at most 500: a hand's size)", ge=0, le=500)
+    angle_deg: float = param(default=10.0, help="its orientation, uniform in +-, degrees (at most 180: a half turn)", ge=0, le=180)
+    preload_units: float = param(default=8.0, help="squeeze after contact, uniform in +- around grasp.preload_units, action units (at most 1000: the target range)", ge=0, le=1000)
 
 
 @params
@@ -94,7 +94,7 @@ class StepEndEffect:
         default=2.29, help="a servo reports Moving above this speed, rev/min (XM430 Moving Threshold: 10 x 0.229, the default)", gt=0)
     profile_velocity_rpm: float = param(
         default=30.0, help="the servos' motion-profile speed, rev/min (the hardware backend's profile_velocity_rpm)", gt=0)
-    frames_ms: float = param(default=100.0, help="time from the servos' stop to the observation, ms (3 frames at 30 Hz)", ge=0)
+    frames_ms: float = param(default=100.0, help="time from the servos' stop to the observation, ms (3 frames at 30 Hz) (at most 100000: 100 s a step)", ge=0, le=100000)
 
 
 @params
