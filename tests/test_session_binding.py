@@ -110,3 +110,17 @@ def test_a_point_the_plant_reports_wrong_never_joins(u, dz):
     with pytest.raises(PlantFault, match="the point is not added to D"):
         d.add(u, dz, "explore")
     assert len(d) == 0 and not heard
+
+
+def test_an_absolute_trajectory_goes_through_the_reach_guard(tmp_path, cli):
+    """frame: absolute is checked once the start is observed: (500, 500) mm in the camera frame is
+    far outside the orange cube's reach; the run is refused there (recorded failed, never finished)."""
+    far = tmp_path / "far.yaml"
+    far.write_text("frame: absolute\nkeypoints:\n  - [500.0, 500.0]\n")
+    s = tmp_path / "s"
+    code, out, err = cli("trace", far, "--session", s, "--create", "--initial", "4", "-q")
+    _one_line(code, out, err, "trajectory 'far' leaves the reachable region of 'orange_cube'")
+    run = Session.open(s).manifest["runs"][-1]
+    assert run["status"] == "failed" and "leaves the reachable region" in run["metrics"]["reason"]
+    code, out, err = cli("trace", far, "--session", s, "--force", "--initial", "4", "-q")
+    assert "leaves the reachable region" not in err  # --force traces it anyway (the grasp-margin stop guards it)

@@ -69,7 +69,7 @@ def read_points(path: Path, control_dim: int) -> list[Point]:
     except FileNotFoundError:
         return []
     except OSError as exc:
-        raise StorageError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise UserError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if len(data) > MAX_BYTES:
         raise UserError(f"{path}: larger than {MAX_BYTES >> 20} MB, not a session's journal")
     out = []
@@ -77,8 +77,8 @@ def read_points(path: Path, control_dim: int) -> list[Point]:
         try:
             out.append(_point(line, control_dim))
         except (ValueError, RecursionError) as exc:
-            problem = str(exc).splitlines()[0] if isinstance(exc, ValueError) and not \
-                isinstance(exc, json.JSONDecodeError) else "not a journal line"
+            problem = "not a journal line" if isinstance(exc, json.JSONDecodeError | UnicodeDecodeError | RecursionError) \
+                else str(exc).splitlines()[0]
             raise UserError(f"{path}:{n}: {problem}; the file is damaged (move it aside to open the session "
                             "without the points it holds)") from None
     return out
