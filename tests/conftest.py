@@ -82,3 +82,27 @@ def hwcfg(tmp_path, emu):
     """A hardware config file for the emulator's hand."""
     import hwfakes
     return hwfakes.config_for(tmp_path, emu)
+
+
+@pytest.fixture
+def toy_plain(tmp_path):
+    """A config file for the toy backend (tests/blocking.py) whose plant never waits."""
+    import blocking
+    return blocking.toy_config(tmp_path, name="plain.yaml")[0]
+
+
+@pytest.fixture
+def toy_session(toy, toy_plain, tmp_path, cli):
+    """A toy session of 6 exploratory points (and its model)."""
+    s = tmp_path / "s"
+    code, out, err = cli("explore", "--session", s, "--config", toy_plain, "--initial", "6", "-q")
+    assert code == 0, out + err
+    return s
+
+
+@pytest.fixture
+def line_file(tmp_path):
+    """A one-keypoint trajectory file, 1.5 mm along x."""
+    line = tmp_path / "line.yaml"
+    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
+    return line

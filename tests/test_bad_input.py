@@ -5,8 +5,8 @@ import json
 import os
 from pathlib import Path
 
-import blocking
 import pytest
+from oneline import one_line
 
 from selfid_cli.store import durable as storage
 from selfid_cli.store import modelfile
@@ -16,20 +16,6 @@ def _snapshot(folder: Path) -> dict:
     return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
 
 
-def _one_line(code, out, err, needle, exit_code=2):
-    lines = [x for x in err.splitlines() if x.strip()]
-    assert code == exit_code, out + err
-    assert len(lines) == 1 and lines[0].startswith("selfid: error: ") and needle in lines[0], err
-    assert "Traceback" not in out + err
-
-
-@pytest.fixture
-def toy_session(toy, tmp_path, cli):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
-    s = tmp_path / "s"
-    code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
-    assert code == 0, out + err
-    return s
 
 
 FILES = {
@@ -68,7 +54,7 @@ def test_bad_files(case, tmp_path, cli):
             "config": ["trace", "square", "--session", s, "--create", "--config", bad, "-q"],
             "object": ["explore", "--session", s, "--object", bad, "-q"]}[kind]
     code, out, err = cli(*args)
-    _one_line(code, out, err, needle)
+    one_line(code, out, err, needle)
     assert not s.exists()
 
 
@@ -76,7 +62,7 @@ def test_numbers_in_e_notation_are_numbers(tmp_path, cli):
     bad = tmp_path / "cfg.yaml"
     bad.write_text("algorithm:\n  loop:\n    gamma: 1.0e1\n    waypoint_spacing: not-a-number\n")
     code, out, err = cli("trace", "square", "--session", tmp_path / "s", "--create", "--config", bad, "-q")
-    _one_line(code, out, err, "bad" if False else "cfg.yaml:4: algorithm.loop.waypoint_spacing: expected a number")
+    one_line(code, out, err, "bad" if False else "cfg.yaml:4: algorithm.loop.waypoint_spacing: expected a number")
 
 
 OPTIONS = {
@@ -98,7 +84,7 @@ def test_bad_options(case, tmp_path, cli):
     f.write_text("x")
     before = _snapshot(tmp_path)
     code, out, err = cli(*[a.format(file=f, new=tmp_path / "new") for a in args])
-    _one_line(code, out, err, needle)
+    one_line(code, out, err, needle)
     assert _snapshot(tmp_path) == before and not (tmp_path / "new").exists()
 
 
@@ -135,7 +121,7 @@ def test_damaged_sessions(case, toy_session, tmp_path, cli):
     line = tmp_path / "line.yaml"
     line.write_text("keypoints:\n  - [1.5, 0.0]\n")
     code, out, err = cli("trace", line, "--session", toy_session, "-q")
-    _one_line(code, out, err, SESSIONS[case])
+    one_line(code, out, err, SESSIONS[case])
     assert _snapshot(toy_session) == before
 
 
@@ -160,7 +146,7 @@ def test_a_session_that_cannot_be_read(toy_session, tmp_path, cli, monkeypatch):
             code, out, err = cli("trace", line, "--session", toy_session, "-q")
         finally:
             toy_session.chmod(0o755)
-    _one_line(code, out, err, "Permission denied")
+    one_line(code, out, err, "Permission denied")
     assert _snapshot(toy_session) == before
 
 

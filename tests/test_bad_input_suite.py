@@ -127,7 +127,7 @@ CONFIG = {
     "an unknown backend": ("config", "backend: robot\n", "backend: 'robot' is not a backend"),
     "Q of a billion": ("config", "algorithm:\n  mpc: {Q: 1000000000}\n", "algorithm.mpc.Q: must be <= 10000"),
     "sigma 1e300": ("config", "algorithm:\n  mpc: {sigma: 1.0e+300}\n", "algorithm.mpc.sigma: must be <= 10"),
-    "b: 0": ("config", "algorithm:\n  loop: {b: 0}\n", "algorithm.loop.b: must be >= 1"),
+    "b: 1000": ("config", "algorithm:\n  loop: {b: 1000}\n", "algorithm.loop.b: must be <= 50"),
     "a 30-digit integer": ("config", f"algorithm:\n  mpc: {{Q: 1{'0' * 30}}}\n", "an integer of 31 digits"),
     "a 400-digit number": ("config", f"algorithm:\n  mpc: {{sigma: 1{'0' * 400}}}\n", "an integer of 401 digits"),
     "a boolean for a number": ("config", "algorithm:\n  mpc: {sigma: true}\n", "expected a number"),

@@ -11,20 +11,13 @@ import os
 import subprocess
 import uuid
 
-import blocking
 import pytest
+from oneline import one_line
 
 from selfid_cli.logs.writer import McapLog
 from selfid_cli.store import durable as storage
 from selfid_cli.store import session as session_mod
 from selfid_cli.store.session import Session
-
-
-def _one_line(code, out, err, needle, exit_code=1):
-    lines = [x for x in err.splitlines() if x.strip()]
-    assert code == exit_code, out + err
-    assert len(lines) == 1 and lines[0].startswith("selfid: error: ") and needle in lines[0], err
-    assert "Traceback" not in out + err
 
 
 def _enospc(*_a, **_k):
@@ -69,25 +62,14 @@ class FillsUp:
         monkeypatch.setattr(McapLog, "flush", lambda log: _enospc() if self.full else real_flush(log))
 
 
-@pytest.fixture
-def toy_session(toy, tmp_path, cli):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
-    s = tmp_path / "s"
-    code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
-    assert code == 0, out + err
-    return s, plain
-
-
 @pytest.mark.parametrize("command", ["explore", "trace"])
-def test_a_disk_that_fills_up_mid_run_records_the_run_failed(command, toy_session, tmp_path, cli, monkeypatch):
-    s, plain = toy_session
-    line = tmp_path / "line.yaml"
-    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
+def test_a_disk_that_fills_up_mid_run_records_the_run_failed(command, toy_session, toy_plain, line_file, cli, monkeypatch):
+    s, plain, line = toy_session, toy_plain, line_file
     args = ["explore", "--session", s, "--initial", "4"] if command == "explore" else ["trace", line, "--session", s]
     FillsUp(monkeypatch)
     code, out, err = cli(*args, "--config", plain, "-q")
     monkeypatch.undo()
-    _one_line(code, out, err, "No space left on device")
+    one_line(code, out, err, "No space left on device", exit_code=1)
     assert "the run is recorded as failed" in err
     run = json.loads((s / "manifest.json").read_text())["runs"][-1]
     assert run["id"] == 2 and run["status"] == "failed" and run["finished"], run
@@ -96,14 +78,14 @@ def test_a_disk_that_fills_up_mid_run_records_the_run_failed(command, toy_sessio
     assert len(Session.open(s).load_dataset()) >= 6  # the session still opens
 
 
-def test_a_new_session_on_a_full_disk_leaves_no_folder(toy, tmp_path, cli, monkeypatch):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
+def test_a_new_session_on_a_full_disk_leaves_no_folder(toy, toy_plain, tmp_path, cli, monkeypatch):
+    plain = toy_plain
     for module, what in ((storage, "atomic_write_bytes"), (session_mod, "reserve")):
         s = tmp_path / f"new-{what}"
         monkeypatch.setattr(module, what, _full_at)
         code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "4", "-q")
         monkeypatch.undo()
-        _one_line(code, out, err, "No space left on device")
+        one_line(code, out, err, "No space left on device", exit_code=1)
         assert not s.exists(), list(s.iterdir())
 
 
@@ -132,8 +114,8 @@ def _fill(folder, leave=0):
                 free -= n
 
 
-def test_on_a_real_full_disk_nothing_is_recorded_and_no_folder_is_left(toy, tmp_path, cli):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
+def test_on_a_real_full_disk_nothing_is_recorded_and_no_folder_is_left(toy, toy_plain, tmp_path, cli):
+    plain = toy_plain
     with _tmpfs(tmp_path) as mnt:
         s = mnt / "s"
         code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
@@ -141,11 +123,11 @@ def test_on_a_real_full_disk_nothing_is_recorded_and_no_folder_is_left(toy, tmp_
         manifest = (s / "manifest.json").read_bytes()
         _fill(mnt)
         code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "4", "-q")
-        _one_line(code, out, err, "No space left on device")
+        one_line(code, out, err, "No space left on device", exit_code=1)
         assert (s / "manifest.json").read_bytes() == manifest  # no run recorded: it could not have been saved
         new = mnt / "new"
         code, out, err = cli("explore", "--session", new, "--config", plain, "--initial", "4", "-q")
-        _one_line(code, out, err, "No space left on device")
+        one_line(code, out, err, "No space left on device", exit_code=1)
         assert not new.exists()
         os.unlink(mnt / "filler")
         code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "4", "-q")

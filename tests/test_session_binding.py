@@ -6,17 +6,11 @@ import json
 
 import blocking
 import pytest
+from oneline import one_line
 
 from selfid_cli.core.model import Dataset
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.store.session import Session
-
-
-def _one_line(code, out, err, needle, exit_code=2):
-    lines = [x for x in err.splitlines() if x.strip()]
-    assert code == exit_code, out + err
-    assert len(lines) == 1 and lines[0].startswith("selfid: error: ") and needle in lines[0], err
-    assert "Traceback" not in out + err
 
 
 def _files(s):
@@ -33,7 +27,7 @@ def test_a_hardware_profile_run_on_an_ideal_session_leaves_it_tracing_9_of_9(tmp
     before = _files(s)
     hw = blocking.ROOT / "configs" / "profiles" / "hardware.yaml"
     code, out, err = cli("trace", "square", "--session", s, "--config", hw, "-q")
-    _one_line(code, out, err, "explored on the 'ideal' profile of sim, this run's configuration is 'hardware'")
+    one_line(code, out, err, "explored on the 'ideal' profile of sim, this run's configuration is 'hardware'")
     assert _files(s) == before
     code, out, err = cli("trace", "square", "--session", s, "--config", hw, "--apart", "-q")
     assert "dataset   not joined" in out and "Traceback" not in err, out + err
@@ -42,17 +36,6 @@ def test_a_hardware_profile_run_on_an_ideal_session_leaves_it_tracing_9_of_9(tmp
     assert run["metrics"]["joined"] is False and run["status"] != "running"
     code, out, err = cli("trace", "square", "--session", s, "-q")
     assert code == 0 and "keypoints 9/9 reached" in out, out + err
-
-
-@pytest.fixture
-def toy_session(toy, tmp_path, cli):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
-    s = tmp_path / "s"
-    code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "10", "-q")
-    assert code == 0, out + err
-    line = tmp_path / "line.yaml"
-    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
-    return s, line
 
 
 JOURNAL = {
@@ -72,33 +55,33 @@ JOURNAL = {
 
 
 @pytest.mark.parametrize("case", list(JOURNAL))
-def test_a_bad_journal_line_is_named_and_never_joins(case, toy_session, cli):
-    s, line = toy_session
+def test_a_bad_journal_line_is_named_and_never_joins(case, toy_session, line_file, cli):
+    s, line = toy_session, line_file
     with open(s / "dataset.journal", "a") as f:
         f.write(JOURNAL[case] + "\n")
     before = _files(s)
     code, out, err = cli("trace", line, "--session", s, "-q")
-    _one_line(code, out, err, "dataset.journal:11: ")
+    one_line(code, out, err, "dataset.journal:7: ")
     assert _files(s) == before
 
 
-def test_a_journal_cut_short_is_named(toy_session, cli):
-    s, line = toy_session
+def test_a_journal_cut_short_is_named(toy_session, line_file, cli):
+    s, line = toy_session, line_file
     lines = (s / "dataset.journal").read_bytes().split(b"\n")
     (s / "dataset.journal").write_bytes(b"\n".join(lines[:3]) + b"\n")
     code, out, err = cli("trace", line, "--session", s, "-q")
-    _one_line(code, out, err, "dataset.journal: 3 lines, but dataset.npz was saved with the first 10")
+    one_line(code, out, err, "dataset.journal: 3 lines, but dataset.npz was saved with the first 6")
 
 
 @pytest.mark.parametrize("key,value", [("object", "apple"), ("backend", "sim"), ("profile", "hardware"),
                                        ("control_dim", 3), ("seed", 5)])
-def test_an_edited_setup_is_named(key, value, toy_session, cli):
-    s, line = toy_session
+def test_an_edited_setup_is_named(key, value, toy_session, line_file, cli):
+    s, line = toy_session, line_file
     m = json.loads((s / "manifest.json").read_text())
     m["setup"][key] = value
     (s / "manifest.json").write_text(json.dumps(m))
     code, out, err = cli("trace", line, "--session", s, "-q")
-    _one_line(code, out, err, "does not match setup_sha256: it was edited")
+    one_line(code, out, err, "does not match setup_sha256: it was edited")
 
 
 @pytest.mark.parametrize("u,dz", [([float("nan"), 0.0], [0.1, 0.0, 0.0]), ([0.0, 0.0], [float("inf"), 0.0, 0.0]),
@@ -119,7 +102,7 @@ def test_an_absolute_trajectory_goes_through_the_reach_guard(tmp_path, cli):
     far.write_text("frame: absolute\nkeypoints:\n  - [500.0, 500.0]\n")
     s = tmp_path / "s"
     code, out, err = cli("trace", far, "--session", s, "--create", "--initial", "4", "-q")
-    _one_line(code, out, err, "trajectory 'far' leaves the reachable region of 'orange_cube'")
+    one_line(code, out, err, "trajectory 'far' leaves the reachable region of 'orange_cube'")
     run = Session.open(s).manifest["runs"][-1]
     assert run["status"] == "failed" and "leaves the reachable region" in run["metrics"]["reason"]
     code, out, err = cli("trace", far, "--session", s, "--force", "--initial", "4", "-q")

@@ -10,10 +10,10 @@ import os
 import pickle
 import zipfile
 
-import blocking
 import joblib
 import numpy as np
 import pytest
+from oneline import one_line
 
 from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
 from selfid_cli.store import arrayfile, modelfile
@@ -31,11 +31,6 @@ class Boom:
         return (open, (self.path, "w"))
 
 
-def _one_line(code, out, err, needle, exit_code=2):
-    lines = [x for x in err.splitlines() if x.strip()]
-    assert code == exit_code, out + err
-    assert len(lines) == 1 and lines[0].startswith("selfid: error: ") and needle in lines[0], err
-    assert "Traceback" not in out + err
 
 
 def _fitted(n=70, extra=20, params=None):
@@ -69,17 +64,6 @@ def _joblib(obj) -> bytes:
     buf = io.BytesIO()
     joblib.dump(obj, buf, compress=3)
     return buf.getvalue()
-
-
-@pytest.fixture
-def toy_session(toy, tmp_path, cli):
-    plain, _ = blocking.toy_config(tmp_path, name="plain.yaml")
-    s = tmp_path / "s"
-    code, out, err = cli("explore", "--session", s, "--config", plain, "--initial", "6", "-q")
-    assert code == 0, out + err
-    line = tmp_path / "line.yaml"
-    line.write_text("keypoints:\n  - [1.5, 0.0]\n")
-    return s, line
 
 
 def _swap(s, name, data):
@@ -117,15 +101,15 @@ HOSTILE = {
 
 
 @pytest.mark.parametrize("case", list(HOSTILE))
-def test_a_hostile_session_file_runs_nothing(case, toy_session, tmp_path, cli):
-    s, line = toy_session
+def test_a_hostile_session_file_runs_nothing(case, toy_session, line_file, tmp_path, cli):
+    s, line = toy_session, line_file
     name, make, needle = HOSTILE[case]
     marker = tmp_path / "pwned"
     _swap(s, name, make(marker))
     assert not marker.exists()
     runs = len(json.loads((s / "manifest.json").read_text())["runs"])
     code, out, err = cli("trace", line, "--session", s, "-q")
-    _one_line(code, out, err, needle)
+    one_line(code, out, err, needle)
     assert not marker.exists(), "loading the session ran the file's code"
     assert len(json.loads((s / "manifest.json").read_text())["runs"]) == runs  # no run recorded
 
@@ -146,12 +130,12 @@ def _as_format_1(s, model_payload=None):
     (s / "manifest.json").write_text(json.dumps(m))
 
 
-def test_a_session_of_format_1_is_refused_then_migrated(toy_session, tmp_path, cli):
-    s, line = toy_session
+def test_a_session_of_format_1_is_refused_then_migrated(toy_session, line_file, tmp_path, cli):
+    s, line = toy_session, line_file
     before = Session.open(s).load_model()
     _as_format_1(s)
     code, out, err = cli("trace", line, "--session", s, "-q")
-    _one_line(code, out, err, f"convert it with `selfid session migrate {s}`")
+    one_line(code, out, err, f"convert it with `selfid session migrate {s}`")
     code, out, err = cli("session", "migrate", s)
     assert code == 0 and "model.joblib -> " in out and not err, out + err
     assert not (s / "model.joblib").exists() and not (s / "dataset.joblib").exists()
@@ -161,15 +145,15 @@ def test_a_session_of_format_1_is_refused_then_migrated(toy_session, tmp_path, c
     code, out, err = cli("trace", line, "--session", s, "-q")
     assert code == 0, out + err
     code, out, err = cli("session", "migrate", s)
-    _one_line(code, out, err, "already a session of format 2")
+    one_line(code, out, err, "already a session of format 2")
 
 
 def test_migrate_refuses_a_hostile_pickle_before_building_it(toy_session, tmp_path, cli):
-    s, _ = toy_session
+    s = toy_session
     marker = tmp_path / "pwned"
     _as_format_1(s, model_payload=Boom(marker))
     code, out, err = cli("session", "migrate", s)
-    _one_line(code, out, err, "names io.open, which a selfid session never holds")
+    one_line(code, out, err, "names io.open, which a selfid session never holds")
     assert not marker.exists()
     assert json.loads((s / "manifest.json").read_text())["format"] == 1  # nothing changed
 
@@ -201,7 +185,7 @@ def test_a_model_of_inconsistent_arrays_is_refused():
 
 
 def test_the_files_hold_no_pickle(toy_session):
-    s, _ = toy_session
+    s = toy_session
     for name in ("model.npz", "dataset.npz"):
         with zipfile.ZipFile(s / name) as zf:
             for member in zf.namelist():

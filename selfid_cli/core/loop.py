@@ -58,7 +58,7 @@ class LoopParams:
 
     alpha: float = param(default=1.0, help="a keypoint is reached when the POM is within alpha of it, mm (at most 100: beyond any in-hand path)", gt=0, le=100)
     gamma: float = param(default=2.0, help="manipulation error that triggers a model update, mm (at most 1000, which never updates: configs/experiments/forced_adaptation.yaml)", gt=0, le=1000)
-    b: int = param(default=3, help="adapting actions per model update (1-50: an update adds at least one point, Alg. 1 line 9; to never update raise gamma)", ge=1, le=50)
+    b: int = param(default=3, help="adapting actions per model update (0: none, online learning alone, as tests/test_controllers.py uses; at most 50)", ge=0, le=50)
     waypoint_spacing: float = param(default=0.25, help="largest distance between consecutive waypoints of W_i, mm (at most 100)", gt=0, le=100)
     max_steps_per_keypoint: int = param(default=60, help="MPC steps allowed per keypoint before the trace stops (status step_budget; at most 10^5)", ge=1, le=100_000)
     log_all_rollouts: bool = param(default=False, help="log all Q rollouts at each MPC step, not only the chosen one")
