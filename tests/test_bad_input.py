@@ -160,3 +160,20 @@ def test_help_says_what_the_commands_do(cli):
     assert code == 0 and "--backend" in out and "--force" in out
     code, out, err = cli()
     assert code == 0 and "Usage: selfid" in out and "explore" in out and not err.strip()
+
+
+def test_the_help_is_whole_and_true(cli, toy_session, toy_plain, line_file):
+    import typer
+
+    from selfid_cli.cli.main import app
+    code, out, _ = cli("--help")
+    flat = " ".join(out.split())
+    for name, command in typer.main.get_command(app).commands.items():
+        short = " ".join((command.short_help or command.help or "").split())
+        assert short.endswith(".") and f"{name} {short}" in flat, (name, short)  # whole, not cut at "(Alg."
+    assert "session" in out
+    code, out, _ = cli("trace", "--help")
+    assert code == 0 and "points10" in out and "--apart" in out
+    code, out, err = cli("trace", line_file, "--session", toy_session, "--config", toy_plain, "--controller",
+                         "broyden", "-q")
+    assert "broyden steps" in out and "MPC steps" not in out, out + err

@@ -186,7 +186,7 @@ def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES
     _finish(outcome)
 
 
-@app.command(short_help="Start a new object from another session's model, with no exploration.")
+@app.command(short_help="Start a new object from another session's model.")
 def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on the new object."),
              source: str = typer.Option(..., "--from", help="Session whose dataset and models to start from."),
              session: str = typer.Option(..., "--session", "-s", help="New session folder for the new object."),
