@@ -241,3 +241,7 @@ def test_variants_figure_draws_each_labels_finished_errors_and_completion(varied
         assert runs == len(mine) and finished == sum(r.finished for r in mine)
         assert sorted(errors) == sorted(r.error_mean() for r in mine if r.finished)
     assert fig.finished[1] < fig.runs[1] and len(fig.errors[1]) == fig.finished[1]  # unfinished: not in the box
+    # a trace in waypoints mode is counted under a label of its own, never left out
+    mixed = [dataclasses.replace(r, mode="waypoints") if i == 0 else r for i, r in enumerate(one)]
+    fig = fig_variants(mixed, tmp_path)
+    assert f"{mixed[0].variant} (waypoints)" in fig.labels and sum(fig.runs) == len(mixed)

@@ -4,6 +4,8 @@ one sigma: each label's error over its finished traces and its completion; varia
 Drawn when the traces span at least two labels (`default`, `paper`, `default+broyden@hw`, ...)
 and a single level of initial actions and of sigma -- a comparison such as `selfid sweep peers`
 or `variants`; sweeps over a level have Figs. 9 and 10 instead. Each box and bar says its n.
+Traces in waypoints mode are labels of their own (``default (waypoints)``): every trace of the
+tables is in the figure.
 """
 
 from __future__ import annotations
@@ -27,12 +29,17 @@ class VariantsFigure:
     runs: list[int]
 
 
+def _label(r: Run) -> str:
+    """A trace's label: its variant, and its mode when it stopped on each point (counted, not left out)."""
+    return r.variant if r.mode == "path" else f"{r.variant} ({r.mode})"
+
+
 def fig_variants(runs: list[Run], out: Path) -> VariantsFigure:
-    traces = [r for r in runs if r.command != "explore" and r.mode == "path"]
-    labels = sorted({r.variant for r in traces})
+    traces = [r for r in runs if r.command != "explore"]
+    labels = sorted({_label(r) for r in traces})
     if len(labels) < 2 or len({level(r) for r in traces}) != 1 or len({r.sigma for r in traces}) != 1:
         return VariantsFigure([], [], [], [], [])
-    groups = {v: [r for r in traces if r.variant == v] for v in labels}
+    groups = {v: [r for r in traces if _label(r) == v] for v in labels}
     errors = [[e for r in groups[v] if r.finished and (e := r.error_mean()) is not None] for v in labels]
     finished = [sum(r.finished for r in groups[v]) for v in labels]
     totals = [len(groups[v]) for v in labels]
