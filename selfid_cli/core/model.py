@@ -32,18 +32,17 @@ the fast path's arrays and not a regressor, so tracing with a saved model needs 
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from selfid_cli.core.dataset import Dataset
 from selfid_cli.core.gpfit import JITTER, fit_rbf_gp, fit_sklearn, kernel_object, normalize_y
 from selfid_cli.core.params import ParamError, param, params
-from selfid_cli.core.plant import PlantFault
 
 if TYPE_CHECKING:
     from selfid_cli.core.bordered import BorderedSolve
+    from selfid_cli.core.sliding import CholeskyWindow
 
 
 @params
@@ -68,53 +67,6 @@ class ModelParams:
                 raise ParamError(name, f"the lower bound {lo} must be below the upper bound {hi}")
 
 
-@dataclasses.dataclass
-class Dataset:
-    """D = {(u_i, dz_i)}: executed controls U (P, C) in action units and observed POM motions
-    dZ (P, 3) in mm, with the phase of each point ('explore' or 'adapt').
-
-    ``listener(u, dz, phase)``, if set, hears of every point as it is added (a session records
-    them as they are made); a copy has none."""
-
-    U: np.ndarray
-    dZ: np.ndarray
-    phase: list[str]
-    listener: Callable[[np.ndarray, np.ndarray, str], None] | None = dataclasses.field(
-        default=None, compare=False, repr=False)
-
-    @classmethod
-    def empty(cls, C: int, dims: int = 3) -> Dataset:
-        return cls(np.zeros((0, C)), np.zeros((0, dims)), [])
-
-    def __len__(self) -> int:
-        return len(self.U)
-
-    def add(self, u: np.ndarray, dz: np.ndarray, phase: str) -> None:
-        """Add a point; one that is not finite or not of D's widths is refused (PlantFault: the
-        plant reported it) before it joins."""
-        u, dz = np.asarray(u, dtype=float).ravel(), np.asarray(dz, dtype=float).ravel()
-        if u.shape != self.U.shape[1:] or dz.shape != self.dZ.shape[1:] or \
-                not (np.all(np.isfinite(u)) and np.all(np.isfinite(dz))):
-            raise PlantFault(f"the plant reported a control {u.tolist()} and a motion {dz.tolist()} mm: not "
-                             f"{self.U.shape[1]} and {self.dZ.shape[1]} finite numbers; the point is not added to D")
-        self.U = np.vstack([self.U, u[None, :]])
-        self.dZ = np.vstack([self.dZ, dz[None, :]])
-        self.phase = [*self.phase, phase]
-        if self.listener is not None:
-            self.listener(self.U[-1], self.dZ[-1], phase)
-
-    def copy(self) -> Dataset:
-        return Dataset(self.U.copy(), self.dZ.copy(), list(self.phase))
-
-    def to_arrays(self) -> dict:
-        return {"U": self.U.copy(), "dZ": self.dZ.copy(), "phase": np.array(self.phase, dtype=str)}
-
-    @classmethod
-    def from_arrays(cls, arrays: dict) -> Dataset:
-        return cls(np.asarray(arrays["U"], dtype=float), np.asarray(arrays["dZ"], dtype=float),
-                   [str(p) for p in arrays["phase"]])
-
-
 class GPMap:
     """A GP regression map R^n_in -> R^n_out with an optional affine prior mean.
 
@@ -129,6 +81,7 @@ class GPMap:
     _Kinv: np.ndarray | None
     _L: np.ndarray | None = None  # class defaults: a model saved in format 2 has neither
     _bordered: BorderedSolve | None = None
+    _window: CholeskyWindow | None = None
 
     def __init__(self, params: ModelParams):
         self.params = params
@@ -191,14 +144,20 @@ class GPMap:
     # -- the posterior with fixed hyperparameters (no optimization): cheap enough for every step --
     # Up to EXTEND_MIN points a posterior is recomputed with numpy (O(n^3), about 0.2 ms a map at
     # the online window's 50 points, and nothing beyond numpy is imported). Above it an extension
-    # is O(n^2) a point (core/bordered.py, which imports scipy's BLAS and LAPACK).
+    # is O(n^2) a point (core/bordered.py, which imports scipy's BLAS and LAPACK), and above
+    # SLIDE_MIN a point dropped as well is taken out of the factor (core/sliding.py), O(n^2);
+    # both thresholds are where the incremental update starts to beat the recompute
+    # (benchmarks/online_learning.py, docs/performance.md).
     EXTEND_MIN = 64
+    SLIDE_MIN = 80
 
     @property
     def L_(self) -> np.ndarray:
         """The lower Cholesky factor of K + (noise + jitter) I on the training inputs, (n, n)."""
         if self._L is None:
-            if self._bordered is not None:  # after an extension: unpacked when asked for
+            if self._window is not None:  # after a slide
+                self._L = self._window.L
+            elif self._bordered is not None:  # after an extension: unpacked when asked for
                 self._L = self._bordered.L()
             else:  # a model saved in format 2: the factor in a padded Fortran buffer
                 self._L = np.ascontiguousarray(self.__dict__.pop("_Lbuf")[: self._n, : self._n])
@@ -208,6 +167,7 @@ class GPMap:
         self._L = np.ascontiguousarray(L)
         self._n = len(L)
         self._bordered = None  # the packed factor, made by the first extension above EXTEND_MIN
+        self._window = None    # the factor under removals, made by the first slide above SLIDE_MIN
 
     def _kernel(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """The RBF part of the fitted kernel between standardized inputs, (len(A), len(B))."""
@@ -247,12 +207,40 @@ class GPMap:
         for m in range(n, len(Xs)):
             if not self._bordered.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa, C[m]):
                 return self.condition(X, Y)  # a point that duplicates old ones to rounding
-        self._n, self._L = len(Xs), None
+        self._n, self._L, self._window = len(Xs), None, None
         R = self._mean_and_residual(Xs, Y)
         y_mean, y_std = normalize_y(R)
         d, G = Y.shape[1], self._bordered.G
         alpha = (G[:, :d] - G[:, d:-1] @ self.B_[:-1] - G[:, -1:] * (self.B_[-1] + y_mean)[None, :]) / y_std
         self._set_posterior(Xs, alpha, y_mean, y_std)
+        return self
+
+    def slide(self, X: np.ndarray, Y: np.ndarray, removed: list[int], appended: int) -> GPMap:
+        """``condition`` on (X, Y) when X is the current training inputs without the rows at the
+        positions ``removed`` and with ``appended`` rows at its end: the factor updated in O(n^2)
+        above SLIDE_MIN points (core/sliding.py), a recompute below. Equal to ``condition`` to
+        rounding (tests/test_sliding.py)."""
+        if not removed:
+            return self.extend(X, Y, np.asarray(X)[len(X) - appended:])
+        X = np.asarray(X, dtype=float)
+        Y = np.asarray(Y, dtype=float)
+        if len(X) <= self.SLIDE_MIN:
+            return self.condition(X, Y)
+        from selfid_cli.core.sliding import CholeskyWindow
+        if self._window is None:
+            self._window = CholeskyWindow(self.L_)
+        for i in sorted(removed, reverse=True):
+            self._window.remove(i)
+        Xs = np.vstack([np.delete(self.Xs_train_, removed, axis=0),
+                        (X[len(X) - appended:] - self.x_mean_) / self.x_scale_])
+        kappa = self.amp_ + self.noise_ + JITTER
+        for m in range(len(Xs) - appended, len(Xs)):
+            if not self._window.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa):
+                return self.condition(X, Y)  # a point that duplicates old ones to rounding
+        R = self._mean_and_residual(Xs, Y)
+        y_mean, y_std = normalize_y(R)
+        self._n, self._L, self._bordered = len(Xs), self._window.L, None
+        self._set_posterior(Xs, self._window.solve((R - y_mean) / y_std), y_mean, y_std)
         return self
 
     def predict_std(self, X: np.ndarray) -> np.ndarray:
@@ -310,7 +298,7 @@ class GPMap:
         state.pop("_fit_Xs", None)
         state["_L"] = self.L_.copy()
         state.pop("_Lbuf", None)
-        state["_bordered"] = state["_Kinv"] = None  # remade when needed
+        state["_bordered"] = state["_Kinv"] = state["_window"] = None  # remade when needed
         return state
 
     def predict_sklearn(self, X: np.ndarray) -> np.ndarray:
@@ -361,14 +349,16 @@ class ManipulationModel:
         self.format_ = self.FORMAT
         return self
 
-    def condition(self, data: Dataset, appended: int = 0) -> ManipulationModel:
+    def condition(self, data: Dataset, appended: int = 0, removed: list[int] | None = None) -> ManipulationModel:
         """Both maps' posteriors on ``data`` with their hyperparameters kept (no optimization).
-        ``appended``: data is the current training data plus that many rows at its end, so the
-        Cholesky factors are extended instead of recomputed."""
+        ``appended``/``removed``: data is the current training data without the rows at the
+        positions ``removed`` and with ``appended`` rows at its end, so the Cholesky factors are
+        updated (GPMap.slide) instead of recomputed."""
         dZ = data.dZ[:, : self.params.pom_dims]
-        if appended and self.n_points_ + appended == len(data):
-            self.forward_.extend(data.U, dZ, data.U[-appended:])
-            self.inverse_.extend(dZ, data.U, dZ[-appended:])
+        removed = removed or []
+        if (appended or removed) and self.n_points_ - len(removed) + appended == len(data):
+            self.forward_.slide(data.U, dZ, removed, appended)
+            self.inverse_.slide(dZ, data.U, removed, appended)
         else:
             self.forward_.condition(data.U, dZ)
             self.inverse_.condition(dZ, data.U)

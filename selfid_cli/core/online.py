@@ -14,6 +14,8 @@ steps exceeds ``forget_mm``).
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from selfid_cli.core.model import Dataset, ManipulationModel
@@ -36,20 +38,43 @@ class LearningParams:
 
 
 class OnlineLearner:
-    """Which rows of the dataset the models see, and keeping the models conditioned on them."""
+    """Which rows of the dataset the models see, and keeping the models conditioned on them.
+
+    The rows seen are kept as the dataset grows (``_sync`` looks only at rows added since), so a
+    step costs the same whatever the dataset's size; the models' factors lose the dropped row
+    and gain the new one (``ManipulationModel.condition`` with ``removed`` and ``appended``)."""
 
     def __init__(self, params: LearningParams, dims: int):
         self.params, self.dims = params, dims
         self.forgotten: set[int] = set()
         self.surprises = 0
         self.added = 0
+        self._data: Dataset | None = None  # the dataset _active describes, up to row _seen
+        self._seen = 0
+        self._fixed: list[int] = []   # the rows seen that are not MPC steps, oldest first
+        self._mpc: list[int] = []     # the MPC rows not forgotten, oldest first (the latest window are seen)
+        self._active: list[int] = []  # the rows the models see, oldest first
+
+    def _sync(self, data: Dataset) -> list[int]:
+        if data is not self._data or len(data) < self._seen:  # another dataset: from its start
+            self._data, self._seen, self._fixed, self._mpc, self._active = data, 0, [], [], []
+        w = self.params.window
+        for i in range(self._seen, len(data)):
+            if i in self.forgotten:
+                continue
+            if data.phase[i] != Phase.MPC:
+                self._fixed.append(i)
+            else:
+                self._mpc.append(i)
+                if len(self._mpc) > w:
+                    self._active.remove(self._mpc[-w - 1])
+            self._active.append(i)
+        self._seen = len(data)
+        return self._active
 
     def active(self, data: Dataset) -> np.ndarray:
         """Indices of the rows the models are conditioned on, oldest first."""
-        mpc = [i for i, p in enumerate(data.phase) if p == Phase.MPC and i not in self.forgotten]
-        keep = set(mpc[-self.params.window:])
-        return np.array([i for i, p in enumerate(data.phase)
-                         if i not in self.forgotten and (p != Phase.MPC or i in keep)], dtype=int)
+        return np.array(self._sync(data), dtype=int)
 
     def training_data(self, data: Dataset) -> Dataset:
         idx = self.active(data)
@@ -62,18 +87,23 @@ class OnlineLearner:
         p = self.params
         miss = float(np.linalg.norm(model.forward(u[None, :])[0] - dz[: self.dims]))
         self.surprises = self.surprises + 1 if miss > p.forget_mm else 0
-        before = self.active(data)
+        before = list(self._sync(data))
         data.add(u, dz, Phase.MPC)
         self.added += 1
         dropped = self._forget(data) if p.forget and self.surprises >= 2 else 0
-        after = self.active(data)
+        after = self._sync(data)
         train = self.training_data(data)
         refit = p.reoptimize_every > 0 and self.added % p.reoptimize_every == 0
         if refit:
             model.fit(train, rng, warm=model)
         else:
-            appended = len(after) - len(before) if dropped == 0 and np.array_equal(after[:len(before)], before) else 0
-            model.condition(train, appended=appended)
+            seen = set(after)
+            kept = [i for i in before if i in seen]
+            if after[: len(kept)] == kept:  # rows dropped, and new ones at the end: the factors updated
+                model.condition(train, appended=len(after) - len(kept),
+                                removed=[k for k, i in enumerate(before) if i not in seen])
+            else:
+                model.condition(train)
         return dropped, refit
 
     def _forget(self, data: Dataset) -> int:
@@ -91,4 +121,9 @@ class OnlineLearner:
             bad = bad[np.argsort(resid[resid > self.params.forget_mm])][: max(0, len(idx) - 4)]
         self.forgotten.update(int(i) for i in bad)
         self.surprises = 0
+        if len(bad):  # an MPC row forgotten in the window lets an older one back in
+            for i in bad:
+                rows = self._mpc if data.phase[i] == Phase.MPC else self._fixed
+                del rows[bisect.bisect_left(rows, i)]
+            self._active = sorted(self._fixed + self._mpc[-self.params.window:])
         return len(bad)
