@@ -14,8 +14,6 @@ steps exceeds ``forget_mm``).
 
 from __future__ import annotations
 
-import bisect
-
 import numpy as np
 
 from selfid_cli.core.model import Dataset, ManipulationModel
@@ -124,6 +122,6 @@ class OnlineLearner:
         if len(bad):  # an MPC row forgotten in the window lets an older one back in
             for i in bad:
                 rows = self._mpc if data.phase[i] == Phase.MPC else self._fixed
-                del rows[bisect.bisect_left(rows, i)]
+                rows.remove(int(i))
             self._active = sorted(self._fixed + self._mpc[-self.params.window:])
         return len(bad)

@@ -39,10 +39,9 @@ import time
 import traceback
 from pathlib import Path
 
-from joblib import Parallel, delayed, parallel_config
-
 from selfid_cli.core.records import RunStatus
 from selfid_cli.errors import UserError
+from selfid_cli.experiments import engines
 from selfid_cli.experiments.spec import (
     Cell,
     Experiment,
@@ -239,16 +238,16 @@ def _run_all(todo: list[Cell], exp: Experiment, jobs: int, bar, task, stop: _Sto
     todo = pending
     if not todo or stop.signum is not None:
         return results + [_not_run(c, exp, stop) for c in todo]
-    settings = {"n_jobs": jobs} if exp.backend is None else {"n_jobs": jobs, "backend": exp.backend}
     seen: set[str] = set()
     try:
-        with parallel_config(**settings):
-            par = Parallel(return_as="generator_unordered")
-            for res in par(delayed(run_cell)(c, exp, os.getpid(), stop.sweep) for c in todo):
-                results.append(res)
-                seen.add(res["cell"]["name"])
-                if bar is not None:
-                    bar.advance(task)
+        for res in engines.run(run_cell, [(c, exp, os.getpid(), stop.sweep) for c in todo], exp.backend, jobs,
+                               str(exp.out), lambda: stop.signum is not None):
+            results.append(res)
+            seen.add(res["cell"]["name"])
+            if bar is not None:
+                bar.advance(task)
+    except engines.EngineError:
+        raise
     except Exception as exc:  # a worker died (killed from outside): what ran is on disk
         if stop.signum is None:
             raise UserError(f"the sweep lost a worker ({type(exc).__name__}: {exc}); run it again to resume") from None
