@@ -78,6 +78,8 @@ def _limit(jobs: int, n: int) -> int:
 
 
 def _ray(fn, calls, jobs, out, stopped) -> Iterator[dict]:
+    if not os.environ.get("RAY_ADDRESS"):  # a cluster of this machine alone: on loopback, not the network
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     try:
         import ray
     except ImportError:
