@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
+from typing import TYPE_CHECKING
 
 from selfid_cli.core.records import ControlRecord, EventRecord, Record, ReferenceRecord
+
+if TYPE_CHECKING:  # rich's progress bar is imported only when one is shown
+    from rich.console import Console
+    from rich.progress import Progress, TaskID
 
 
 class RunProgress:
@@ -14,21 +17,28 @@ class RunProgress:
     def __init__(self, console: Console, enabled: bool = True):
         self.console = console
         self.enabled = enabled
-        self.bar = Progress(TextColumn("{task.description:<10}"), BarColumn(), MofNCompleteColumn(),
-                            TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console,
-                            transient=False, disable=not enabled)
+        self.bar: Progress | None = None
+        if enabled:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+            self.bar = Progress(TextColumn("{task.description:<10}"), BarColumn(), MofNCompleteColumn(),
+                                TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console,
+                                transient=False)
         self.task: TaskID | None = None
         self.adapt = 0
         self.steps = 0
 
     def __enter__(self):
-        self.bar.__enter__()
+        if self.bar is not None:
+            self.bar.__enter__()
         return self
 
     def __exit__(self, *exc):
-        self.bar.__exit__(*exc)
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
 
     def __call__(self, rec: Record) -> None:
+        if self.bar is None:
+            return
         if isinstance(rec, EventRecord):
             if rec.kind == "explore_started":
                 total = rec.data.get("d", 0) + rec.data.get("a", 0)

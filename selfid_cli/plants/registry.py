@@ -80,7 +80,10 @@ class Backend:
 
 
 _REGISTRY: dict[str, Backend] = {}
-_BUILTINS_LOADED = False
+# the shipped backends, imported when first asked for by name (a sim trace never imports the
+# hardware backend's settings); the entry points' when one of theirs is asked for
+_BUILTINS = {"hardware": "selfid_cli.plants.hardware.backend", "sim": "selfid_cli.plants.sim.backend"}
+_LOADED: set[str] = set()
 
 
 def register(backend: Backend) -> Backend:
@@ -96,12 +99,15 @@ def unregister(name: str) -> None:
 ENTRY_POINTS = "selfid.backends"
 
 
-def _load_builtins() -> None:
-    global _BUILTINS_LOADED
-    if not _BUILTINS_LOADED:
-        _BUILTINS_LOADED = True
-        from selfid_cli.plants.hardware import backend as _hardware  # noqa: F401 - registers itself
-        from selfid_cli.plants.sim import backend as _sim  # noqa: F401 - registers itself
+def _load_builtins(only: str | None = None) -> None:
+    """The shipped backend ``only`` (None: every one, and the entry points' backends)."""
+    import importlib
+    for name, module in _BUILTINS.items():
+        if (only is None or only == name) and name not in _LOADED:
+            _LOADED.add(name)
+            importlib.import_module(module)  # registers itself
+    if only is None and ENTRY_POINTS not in _LOADED:
+        _LOADED.add(ENTRY_POINTS)
         _load_entry_points()
 
 
@@ -124,17 +130,24 @@ def _load_entry_points() -> None:
 
 
 def names() -> list[str]:
-    _load_builtins()
-    return list(_REGISTRY)
+    """Every backend's name, the shipped ones first; naming them imports none (the entry points'
+    names are read from the packages' metadata)."""
+    from importlib.metadata import entry_points
+    found = [*_BUILTINS, *_REGISTRY, *(ep.name for ep in entry_points(group=ENTRY_POINTS))]
+    return list(dict.fromkeys(found))
 
 
 def get(name: str) -> Backend:
-    """The backend called ``name``; an unknown name is a UserError listing the known ones."""
-    _load_builtins()
+    """The backend called ``name`` (imported now, the first time); an unknown name is a
+    UserError listing the known ones."""
+    if name in _BUILTINS:
+        _load_builtins(name)
+    elif name not in _REGISTRY:
+        _load_builtins()
     try:
         return _REGISTRY[name]
     except KeyError:
-        raise UserError(f"unknown backend {name!r}: choose one of {', '.join(_REGISTRY)}") from None
+        raise UserError(f"unknown backend {name!r}: choose one of {', '.join(names())}") from None
 
 
 def load_config_file(backend: Backend, name_or_path: str) -> Any:

@@ -19,18 +19,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from selfid_cli.core.plant import GraspLost, GraspWeak, Observation, PlantBase, PlantFault, PlantStatus
 from selfid_cli.plants.sim import grasp
-from selfid_cli.plants.sim.camera import Rig, SimCamera
 from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
 from selfid_cli.plants.sim.profile import EFFECT_NAMES, Event
 from selfid_cli.plants.sim.servo import ServoPlay
+
+if TYPE_CHECKING:  # the camera (and the tag tracker it runs) is imported only by a plant that has one
+    from selfid_cli.plants.sim.camera import Rig, SimCamera
 
 FINGER_NAMES = ("finger A (the two coupled fingers)", "finger B (the thumb)")
 
@@ -98,6 +101,7 @@ class SimPlant(PlantBase):
         self._camera: SimCamera | None = None
         if cfg.on("camera") or cfg.on("calibration"):
             # the camera hangs over where objects are handed in, mounted as this session's rig is
+            from selfid_cli.plants.sim.camera import Rig, SimCamera
             place_y = obj.place_y_mm if obj.place_y_mm is not None else cfg.hand.grasp_y_mm
             over = np.array([0.0, place_y, obj.tag.height_mm])
             cal = cfg.effects.calibration if cfg.on("calibration") else None
