@@ -1,0 +1,135 @@
+"""`selfid trace` against its floor, in one run: a process that only imports numpy and MuJoCo,
+builds the trace's model and runs the trace's physics steps.
+
+1. Untimed: a session explored (20 points, orange_cube), then one `selfid trace square` on a copy
+   of it with ``mujoco.mj_step`` recorded: the model's MJCF, and before each call the physics
+   state (``mjSTATE_INTEGRATION``: positions, velocities, controls, equality switches, ...) and
+   the number of steps it ran.
+2. Timed, interleaved, ``--repeats`` times: ``python -c pass``; the floor process (import numpy
+   and mujoco, compile the MJCF, then for each recorded call set the state and step as many
+   steps: the same physics, contact for contact, without the algorithm, session or log); and
+   `selfid trace square` on a fresh copy of the session (compiled bytecode cached, as after a
+   first command). Prints the medians and the trace's ratio to the floor (goal: at most 1.5x).
+
+    .venv/bin/python benchmarks/trace_floor.py [--repeats 5] [--trajectory square]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RECORD = """
+import sys
+import mujoco
+import numpy as np
+import selfid_cli.plants.sim.plant as simplant
+out = sys.argv[1]
+spec = mujoco.mjtState.mjSTATE_INTEGRATION
+states, steps, xml = [], [], []
+build = simplant.build_mjcf
+def build_and_keep(*a, **k):
+    xml.append(build(*a, **k))
+    return xml[-1]
+simplant.build_mjcf = build_and_keep
+step = mujoco.mj_step
+def recorded(m, d, nstep=1):
+    s = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, s, spec)
+    states.append(s)
+    steps.append(nstep)
+    return step(m, d, nstep=nstep)
+mujoco.mj_step = recorded
+from selfid_cli.cli import main
+try:
+    main(sys.argv[2:])
+except SystemExit as exc:
+    assert exc.code == 0, exc.code
+assert len(set(xml)) == 1, "one model"
+np.savez(out, states=np.array(states), steps=np.array(steps))
+open(out + ".xml", "w").write(xml[0])
+print(sum(steps), len(steps))
+"""
+
+FLOOR = """
+import sys
+import numpy as np
+import mujoco
+rec = np.load(sys.argv[1] + ".npz")
+m = mujoco.MjModel.from_xml_string(open(sys.argv[1] + ".xml").read())
+d = mujoco.MjData(m)
+spec = mujoco.mjtState.mjSTATE_INTEGRATION
+for s, n in zip(rec["states"], rec["steps"].tolist()):
+    mujoco.mj_setState(m, d, s, spec)
+    mujoco.mj_step(m, d, nstep=n)
+"""
+
+
+def wall(cmd: list[str], env: dict, cwd: Path) -> float:
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if res.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd[:4])}: exit {res.returncode}\n{res.stderr[-3000:]}")
+    return dt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--trajectory", default="square")
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="selfid-floor-"))
+    env = {**os.environ, "PYTHONPYCACHEPREFIX": str(tmp / "pycache"), "MUJOCO_GL": "disable"}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    py = sys.executable
+    try:
+        explored = tmp / "explored"
+        subprocess.run([py, "-m", "selfid_cli", "explore", "-s", str(explored), "--object", "orange_cube", "-n", "20",
+                        "-q"], env=env, check=True, capture_output=True, cwd=tmp)
+        session = tmp / "s"
+
+        def fresh() -> Path:
+            shutil.rmtree(session, ignore_errors=True)
+            shutil.copytree(explored, session)
+            return session
+
+        trace = [py, "-m", "selfid_cli", "trace", args.trajectory, "-s", str(session), "-q"]
+        fresh()
+        res = subprocess.run([py, "-c", RECORD, str(tmp / "rec"), *trace[3:]], env=env, cwd=tmp, capture_output=True,
+                             text=True)
+        if res.returncode != 0:
+            raise SystemExit(f"recording the trace's physics failed:\n{res.stderr[-3000:]}")
+        n_steps, n_calls = (int(v) for v in res.stdout.split()[-2:])
+        cases = {"python -c pass": [py, "-c", "pass"],
+                 "floor (numpy, mujoco, model, physics)": [py, "-c", FLOOR, str(tmp / "rec")],
+                 f"selfid trace {args.trajectory}": trace}
+        times: dict[str, list[float]] = {k: [] for k in cases}
+        for r in range(args.repeats + 1):  # the first round untimed (bytecode, caches)
+            for name, cmd in cases.items():
+                if cmd is trace:
+                    fresh()
+                dt = wall(cmd, env, tmp)
+                if r:
+                    times[name].append(dt)
+        med = {k: statistics.median(v) for k, v in times.items()}
+        print(f"the trace's physics: {n_steps} steps in {n_calls} calls of mj_step; medians of {args.repeats}, interleaved")
+        print(f"{'process':40s} {'median s':>9s} {'min s':>7s}")
+        for name, t in times.items():
+            print(f"{name:40s} {med[name]:9.3f} {min(t):7.3f}")
+        floor = med["floor (numpy, mujoco, model, physics)"]
+        tr = med[f"selfid trace {args.trajectory}"]
+        print(f"trace / floor: {tr / floor:.2f}x (goal: at most 1.5x); the trace's time above the floor: {tr - floor:.3f} s")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
