@@ -59,6 +59,10 @@ def best(f, reps: int) -> float:
     return t
 
 
+class _rates:
+    call = 0.0  # the time of one numpy call on a single double (its fixed cost), set by rates()
+
+
 def rates(quick: bool) -> dict[str, float]:
     """Operations per second: matrix-product flops, exps, elementwise adds, normal draws."""
     rng = np.random.default_rng(0)
@@ -67,6 +71,8 @@ def rates(quick: bool) -> dict[str, float]:
     x = rng.standard_normal(10**5)  # the size of the n = 2000 step's kernel matrix (50 x 2000)
     y = rng.standard_normal(10**5)
     reps = 3 if quick else 10
+    one, one_out = np.ones(1), np.ones(1)
+    _rates.call = best(lambda: np.add(one, one, out=one_out), reps * 500)  # a numpy call on one double, s
     return {
         "matmul": 2 * N**3 / best(lambda: a @ b, reps),
         "exp": x.size / best(lambda: np.exp(x, out=y), reps * 50),
@@ -89,6 +95,19 @@ def counts(Q: int, L: int, C: int, D: int, n: int) -> dict[str, float]:
     return out
 
 
+def own_exp_rate(m: ManipulationModel, U: np.ndarray, dZ: np.ndarray, reps: int) -> float:
+    """Exps per second on the arguments ``GPMap.predict`` takes at the step's inputs (both maps),
+    repeated to 10^5 doubles: exp is far slower where its result underflows (arguments below
+    about -708), which far-away training points give."""
+    args = []
+    for g, X in ((m.forward_, U), (m.inverse_, dZ)):
+        a = X * g._s - g._o
+        args.append((a @ g._T2 + g._tn - (a * a).sum(axis=1)[:, None]).ravel())
+    x = np.resize(np.concatenate(args), 10**5)
+    y = np.empty_like(x)
+    return x.size / best(lambda: np.exp(x, out=y), reps)
+
+
 def model(n: int) -> ManipulationModel:
     """Both maps with hyperparameters fitted on 20 points and the posterior on ``n``."""
     m = ManipulationModel(VARIANTS["default"].model).fit(data(20), np.random.default_rng(1))
@@ -105,14 +124,15 @@ def main() -> None:
         r = rates(args.quick)
         print("rates (one BLAS thread, the fastest of several runs): "
               f"matmul {r['matmul'] / 1e9:.2f} GFLOP/s, exp {r['exp'] / 1e6:.0f} M/s, "
-              f"elementwise {r['elementwise'] / 1e6:.0f} M/s, normal {r['normal'] / 1e6:.0f} M/s")
+              f"elementwise {r['elementwise'] / 1e6:.0f} M/s, normal {r['normal'] / 1e6:.0f} M/s; "
+              f"one numpy call on a single double {_rates.call * 1e6:.2f} us")
         p = MPCParams()
         Q, L = p.Q, p.K
         W = segment_waypoints(np.zeros(2), np.array([3.0, 0.0]), 0.1)  # long enough for the full horizon
         bounds = (np.full(2, -50.0), np.full(2, 50.0))
         print(f"{'n':>5s} {'matmul flops':>13s} {'exps':>8s} {'bound ms':>9s} {'step p50 ms':>12s} "
               f"{'measured / bound':>17s} {'2L predicts ms':>15s} {'one predict us':>15s} {'its bound us':>13s}")
-        parts = []
+        parts, gaps, owns = [], [], []
         for n in sizes:
             m = model(n)
             C, D = 2, m.dims
@@ -125,6 +145,8 @@ def main() -> None:
             assert res.horizon == L
             U = res.rollouts_u[:, 0].copy()  # controls where the step evaluates the models
             dZ = W[1] - res.rollouts_z[:, 0]  # and motions as its first inverse call asks for
+            own = own_exp_rate(m, U, dZ, reps)  # exp on the arguments this step takes (may underflow: slower)
+            bound_own = bound + c["exp"] / own - c["exp"] / r["exp"]
             step, calls = [], []
             for _ in range(reps):  # interleaved: load changes hit both alike
                 t0 = time.perf_counter()
@@ -140,9 +162,15 @@ def main() -> None:
                          + (2 * Q * n + 4 * Q * C + 2 * Q * D) / r["elementwise"])
             p50 = float(np.median(step))
             parts.append(f"n = {n}: " + ", ".join(f"{k} {c[k] / r[k] * 1e6:.1f}" for k in c))
+            gaps.append(f"n = {n}: {(p50 - bound) * 1e6:.0f} us = {(p50 - bound) / _rates.call:.0f} calls")
+            owns.append(f"n = {n}: exp {own / 1e6:.0f} M/s on the step's own arguments, bound {bound_own * 1e3:.4f} ms, "
+                        f"measured / bound {p50 / bound_own:.1f}")
             print(f"{n:5d} {c['matmul']:13.3g} {c['exp']:8.3g} {bound * 1e3:9.4f} {p50 * 1e3:12.4f} "
                   f"{p50 / bound:17.1f} {np.median(calls) * 1e3:15.4f} {one * 1e6:15.1f} {one_bound * 1e6:13.2f}")
         print("the bound by kind of operation, us: " + "; ".join(parts))
+        print("the step's time above its bound, in numpy calls' fixed cost (a call on one double): "
+              + "; ".join(gaps))
+        print("with exp priced on the arguments the step computes: " + "; ".join(owns))
 
 
 if __name__ == "__main__":
