@@ -31,7 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this checkout's selfid_cli
 
 from selfid_cli.config import VARIANTS  # noqa: E402
-from selfid_cli.core.model import Dataset, ManipulationModel  # noqa: E402
+from selfid_cli.core.model import Dataset, GPMap, ManipulationModel  # noqa: E402
 from selfid_cli.core.online import LearningParams, OnlineLearner  # noqa: E402
 from selfid_cli.core.records import Phase  # noqa: E402
 from selfid_cli.threads import one_thread  # noqa: E402
@@ -75,6 +75,48 @@ def scaling(sizes: list[int], steps: int, window: int) -> None:
         p50.append(float(np.median(t)))
         print(f"{n:8d} {p50[-1]:8.3f} {np.percentile(t, 99):8.3f}")
     print(f"largest p50 / smallest: {max(p50) / min(p50):.2f}x (goal: at most 1.3x, and each at most 1 ms)")
+
+
+def crossover(sizes: list[int]) -> None:
+    """The two maps' posterior with fixed hyperparameters after one step, at n points: recomputed
+    (``condition``) against updated in place -- a point dropped and one appended (``slide``,
+    core/sliding.py) and a point appended only (``extend``, core/bordered.py); medians of 35 steps."""
+    import copy
+
+    params = VARIANTS["default"].model
+    rng = np.random.default_rng(7)
+    U = rng.uniform(-2, 2, (max(sizes) + 60, 2))
+    dZ = motions(U, rng)
+
+    def rows(a: int, b: int) -> Dataset:
+        return Dataset(U[a:b], dZ[a:b], [Phase.EXPLORE] * (b - a))
+
+    base = ManipulationModel(params).fit(rows(0, 20), rng)
+    saved = GPMap.SLIDE_MIN, GPMap.EXTEND_MIN
+    print("\nOne step's posterior update, both maps, fixed hyperparameters (ms, medians of 35 steps):")
+    print(f"{'points':>7s} {'recompute':>10s} {'slide':>8s} {'ratio':>6s} {'recompute':>10s} {'extend':>8s} {'ratio':>6s}")
+    try:
+        for n in sizes:
+            t = {}
+            for mode in ("recompute_slide", "slide", "recompute_extend", "extend"):
+                m = copy.deepcopy(base)
+                GPMap.SLIDE_MIN = 10**9 if mode == "recompute_slide" else 0
+                GPMap.EXTEND_MIN = 10**9 if mode == "recompute_extend" else 0
+                m.condition(rows(0, n))
+                dt = []
+                for k in range(1, 41):
+                    t0 = time.perf_counter()
+                    if "slide" in mode:
+                        m.condition(rows(k, n + k), appended=1, removed=[0])
+                    else:
+                        m.condition(rows(0, n + k), appended=1)
+                    dt.append(time.perf_counter() - t0)
+                t[mode] = float(np.median(dt[5:])) * 1e3
+            print(f"{n:7d} {t['recompute_slide']:10.3f} {t['slide']:8.3f} {t['slide'] / t['recompute_slide']:6.2f}"
+                  f" {t['recompute_extend']:10.3f} {t['extend']:8.3f} {t['extend'] / t['recompute_extend']:6.2f}")
+    finally:
+        GPMap.SLIDE_MIN, GPMap.EXTEND_MIN = saved
+    print(f"in use: slide above {saved[0]} points, extend above {saved[1]} (below: recompute)")
 
 
 def trajectory(path: Path, keypoints: list[list[float]]) -> Path:
@@ -135,10 +177,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--window", type=int, default=50)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--no-traces", action="store_true", help="only the per-step part")
+    ap.add_argument("--no-traces", action="store_true", help="only the per-step parts")
+    ap.add_argument("--crossover", default="40,64,80,100,150,200,400", help="sizes for the update's crossover; '' to skip")
     args = ap.parse_args()
     with one_thread():
         scaling([int(s) for s in args.sizes.split(",")], args.steps, args.window)
+        if args.crossover and hasattr(GPMap, "SLIDE_MIN"):  # the code before this work has no slide
+            crossover([int(s) for s in args.crossover.split(",")])
     if not args.no_traces:
         traces(args.repeats)
 

@@ -82,7 +82,7 @@ class Experiment:
     out: str = param(help="output folder (relative to the current directory)")
     description: str = param(default="", help="what the experiment shows")
     n_jobs: int = param(default=2, help="parallel jobs (-1: all cores)")
-    backend: str | None = param(default=None, help="joblib backend (loky, multiprocessing, dask, ray, ...); default: the caller's, else loky")
+    backend: str | None = param(default=None, help="where the cells run: ray or dask (a cluster), or a joblib backend (loky, multiprocessing, ...); default: the caller's, else loky")
     config: str | None = param(default=None, help="a run config file applied to every cell (see docs/configuration.md)")
     variants: dict[str, VariantSpec] = param(default_factory=dict, help="named variants (ablations) used by the grids")
     conditions: dict[str, dict] = param(default_factory=dict, help="named overrides of the plant's (or the algorithm's) "

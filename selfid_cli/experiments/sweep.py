@@ -5,7 +5,7 @@ An experiment file (see configs/experiments/ and docs/experiments.md)::
     name: exp2_sigma
     out: runs/exp2                 # output folder, relative to the current directory
     n_jobs: 2                      # parallel processes
-    backend: loky                  # optional: any joblib backend (default: the caller's, else loky)
+    backend: loky                  # optional: ray, dask, or any joblib backend (default: the caller's, else loky)
     grid:                          # ordinary cells: explore (initial actions) then trace
       variant: [default]
       object: [orange_cube]
@@ -20,8 +20,8 @@ An experiment file (see configs/experiments/ and docs/experiments.md)::
       trajectory: [square]
       repeats: 4
 
-Cells run in parallel through joblib, so a Dask or Ray cluster runs a large grid with no new
-code (docs/experiments.md); the longest cells (``experiment.estimated_seconds``) start first. The
+Cells run in parallel through joblib on this machine, or on a Ray or Dask cluster
+(``backend: ray|dask``, selfid_cli/experiments/engines.py, docs/experiments.md); the longest cells (``experiment.estimated_seconds``) start first. The
 sweep is resumable: a cell whose session already holds a completed run is skipped; a cell that
 failed (lost grasp, step budget) is recorded with its reason and the sweep goes on. Each cell writes its own MCAP log; ``selfid report OUT`` rebuilds
 every figure from those logs alone.
