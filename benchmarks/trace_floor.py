@@ -108,7 +108,11 @@ def main() -> None:
         if res.returncode != 0:
             raise SystemExit(f"recording the trace's physics failed:\n{res.stderr[-3000:]}")
         n_steps, n_calls = (int(v) for v in res.stdout.split()[-2:])
+        imports = ("import numpy, mujoco, selfid_cli.cli, selfid_cli.app, selfid_cli.lifecycle, selfid_cli.session, "
+                   "selfid_cli.mcaplog, selfid_cli.plants.sim.backend, selfid_cli.plants.sim.plant, typer, rich.console")
         cases = {"python -c pass": [py, "-c", "pass"],
+                 "import numpy, mujoco": [py, "-c", "import numpy, mujoco"],
+                 "the trace's imports": [py, "-c", imports],
                  "floor (numpy, mujoco, model, physics)": [py, "-c", FLOOR, str(tmp / "rec")],
                  f"selfid trace {args.trajectory}": trace}
         times: dict[str, list[float]] = {k: [] for k in cases}
@@ -127,6 +131,13 @@ def main() -> None:
         floor = med["floor (numpy, mujoco, model, physics)"]
         tr = med[f"selfid trace {args.trajectory}"]
         print(f"trace / floor: {tr / floor:.2f}x (goal: at most 1.5x); the trace's time above the floor: {tr - floor:.3f} s")
+        import json
+        metrics = json.loads((session / "manifest.json").read_text())["runs"][-1]["metrics"]
+        extra = med["the trace's imports"] - med["import numpy, mujoco"]
+        print(f"where it goes (the last trace's own timers, and the imports' medians): imports beyond numpy and mujoco "
+              f"{extra:.3f} s; MPC {metrics['time_mpc_s']:.3f} s, fits and online updates {metrics['time_fit_s']:.3f} s, "
+              f"plant {metrics['time_plant_s']:.3f} s (physics and the rest of the plant's step); the rest (interpreter, building the plant and "
+              f"parsing, session files, log) {tr - med['import numpy, mujoco'] - extra - metrics['time_mpc_s'] - metrics['time_fit_s'] - metrics['time_plant_s']:.3f} s")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
