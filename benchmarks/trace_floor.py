@@ -136,7 +136,7 @@ def main() -> None:
         extra = med["the trace's imports"] - med["import numpy, mujoco"]
         print(f"where it goes (the last trace's own timers, and the imports' medians): imports beyond numpy and mujoco "
               f"{extra:.3f} s; MPC {metrics['time_mpc_s']:.3f} s, fits and online updates {metrics['time_fit_s']:.3f} s, "
-              f"plant {metrics['time_plant_s']:.3f} s (physics and the rest of the plant's step); the rest (interpreter, building the plant and "
+              f"plant {metrics['time_plant_s']:.3f} s (physics and the rest of the plant's step); the rest (building the plant and settling "
               f"its grasp, command parsing, session files, log) {tr - med['import numpy, mujoco'] - extra - metrics['time_mpc_s'] - metrics['time_fit_s'] - metrics['time_plant_s']:.3f} s")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
