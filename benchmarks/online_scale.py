@@ -30,11 +30,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this checkout's selfid_cli
 
-from selfid_cli.config import VARIANTS  # noqa: E402
+from selfid_cli.config.run import VARIANTS  # noqa: E402
 from selfid_cli.core.model import Dataset, GPMap, ManipulationModel  # noqa: E402
 from selfid_cli.core.online import LearningParams, OnlineLearner  # noqa: E402
 from selfid_cli.core.records import Phase  # noqa: E402
-from selfid_cli.threads import one_thread  # noqa: E402
+from selfid_cli.runs.threads import one_thread  # noqa: E402
 
 A = np.array([[0.3, -0.2], [0.25, 0.35]])
 SQUARE = [[0.0, -3.0], [3.0, -3.0], [3.0, 0.0], [3.0, 3.0], [0.0, 3.0], [-3.0, 3.0], [-3.0, 0.0], [-3.0, -3.0]]

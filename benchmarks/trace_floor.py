@@ -47,7 +47,7 @@ def recorded(m, d, nstep=1):
     steps.append(nstep)
     return step(m, d, nstep=nstep)
 mujoco.mj_step = recorded
-from selfid_cli.cli import main
+from selfid_cli.cli.main import main
 try:
     main(sys.argv[2:])
 except SystemExit as exc:

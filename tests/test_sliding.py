@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from selfid_cli.config import VARIANTS
+from selfid_cli.config.run import VARIANTS
 from selfid_cli.core.model import Dataset, GPMap, ManipulationModel
 from selfid_cli.core.online import LearningParams, OnlineLearner
 from selfid_cli.core.records import Phase

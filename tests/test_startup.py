@@ -7,7 +7,7 @@ import sys
 
 PROBE = """
 import sys
-from selfid_cli.cli import main
+from selfid_cli.cli.main import main
 try:
     main(['trace', sys.argv[1], '-s', sys.argv[2], '--create', '-n', '6', '-q'])
 except SystemExit as exc:

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from selfid_cli.experiments import engines
-from selfid_cli.sweep import run_sweep
+from selfid_cli.experiments.sweep import run_sweep
 
 CLEAN = ("time", "second")  # timings differ from run to run; everything else must not
 

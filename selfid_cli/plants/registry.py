@@ -106,14 +106,16 @@ def _load_builtins(only: str | None = None) -> None:
         if (only is None or only == name) and name not in _LOADED:
             _LOADED.add(name)
             importlib.import_module(module)  # registers itself
-    if only is None and ENTRY_POINTS not in _LOADED:
-        _LOADED.add(ENTRY_POINTS)
+    if only is None:
         _load_entry_points()
 
 
 def _load_entry_points() -> None:
     """The backends installed packages declare (group ``selfid.backends``); one that cannot be
-    loaded is a UserError naming its package and entry point."""
+    loaded is a UserError naming its package and entry point. Once a process."""
+    if ENTRY_POINTS in _LOADED:
+        return
+    _LOADED.add(ENTRY_POINTS)
     from importlib.metadata import entry_points
     for ep in entry_points(group=ENTRY_POINTS):
         if ep.name in _REGISTRY:
@@ -130,11 +132,10 @@ def _load_entry_points() -> None:
 
 
 def names() -> list[str]:
-    """Every backend's name, the shipped ones first; naming them imports none (the entry points'
-    names are read from the packages' metadata)."""
-    from importlib.metadata import entry_points
-    found = [*_BUILTINS, *_REGISTRY, *(ep.name for ep in entry_points(group=ENTRY_POINTS))]
-    return list(dict.fromkeys(found))
+    """Every backend's name, the shipped ones first (not imported: a sim trace never imports the
+    hardware backend), then the entry points' (loaded)."""
+    _load_entry_points()
+    return list(dict.fromkeys([*_BUILTINS, *_REGISTRY]))
 
 
 def get(name: str) -> Backend:
