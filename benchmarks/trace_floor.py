@@ -108,8 +108,8 @@ def main() -> None:
         if res.returncode != 0:
             raise SystemExit(f"recording the trace's physics failed:\n{res.stderr[-3000:]}")
         n_steps, n_calls = (int(v) for v in res.stdout.split()[-2:])
-        imports = ("import numpy, mujoco, selfid_cli.cli, selfid_cli.app, selfid_cli.lifecycle, selfid_cli.session, "
-                   "selfid_cli.mcaplog, selfid_cli.plants.sim.backend, selfid_cli.plants.sim.plant, typer, rich.console")
+        imports = ("import numpy, mujoco, selfid_cli.cli.main, selfid_cli.runs.plan, selfid_cli.runs.lifecycle, selfid_cli.store.session, "
+                   "selfid_cli.logs.writer, selfid_cli.plants.sim.backend, selfid_cli.plants.sim.plant, typer, rich.console")
         cases = {"python -c pass": [py, "-c", "pass"],
                  "import numpy, mujoco": [py, "-c", "import numpy, mujoco"],
                  "the trace's imports": [py, "-c", imports],
