@@ -90,7 +90,8 @@ def _ray(fn, calls, jobs, out, stopped) -> Iterator[dict]:
         local: dict[str, Any] = {} if address else {"num_cpus": None if jobs < 1 else jobs, "object_store_memory": 100 * 2**20,
                                     "include_dashboard": False}
         try:
-            ray.init(address=address, log_to_driver=False, configure_logging=False, **local)
+            # "local": a new cluster even where a `ray start` left its address in Ray's temp folder
+            ray.init(address=address or "local", log_to_driver=False, configure_logging=False, **local)
         except Exception as exc:
             raise EngineError(f"backend ray: cannot start or reach the cluster "
                               f"{address or '(a local one)'}: {type(exc).__name__}: {exc}") from None
