@@ -13,7 +13,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # live view or a wheel build, and single tests that run whole commands for seconds.
 SLOW_MODULES = {"test_hardware", "test_hardware_faults", "test_hardware_quiet", "test_durability", "test_durable_order",
                 "test_sweep_stop", "test_sweep_report", "test_live", "test_wheel", "test_api_docs",
-                "test_report_settings", "test_sweep_order"}
+                "test_report_settings", "test_sweep_order", "test_sweep_engines", "test_startup"}
 SLOW_TESTS = ("test_the_fit_equals_scikit_learns_bit_for_bit", "test_a_backend_of_another_package_is_found",
               "test_a_broken_entry_point", "test_ctrl_c_stops_cleanly", "test_a_killed_trace_leaves",
               "test_workspace_holds_every_trajectory", "test_a_toy_backend_explores_and_traces",
