@@ -61,6 +61,7 @@ def best(f, reps: int) -> float:
 
 class _rates:
     call = 0.0  # the time of one numpy call on a single double (its fixed cost), set by rates()
+    underflow = 0.0  # exps per second where the result underflows (arguments below about -708)
 
 
 def rates(quick: bool) -> dict[str, float]:
@@ -73,6 +74,8 @@ def rates(quick: bool) -> dict[str, float]:
     reps = 3 if quick else 10
     one, one_out = np.ones(1), np.ones(1)
     _rates.call = best(lambda: np.add(one, one, out=one_out), reps * 500)  # a numpy call on one double, s
+    low = rng.uniform(-2000.0, -709.0, x.size)  # exp's result underflows: its slow path
+    _rates.underflow = x.size / best(lambda: np.exp(low, out=y), reps * 5)
     return {
         "matmul": 2 * N**3 / best(lambda: a @ b, reps),
         "exp": x.size / best(lambda: np.exp(x, out=y), reps * 50),
@@ -125,7 +128,8 @@ def main() -> None:
         print("rates (one BLAS thread, the fastest of several runs): "
               f"matmul {r['matmul'] / 1e9:.2f} GFLOP/s, exp {r['exp'] / 1e6:.0f} M/s, "
               f"elementwise {r['elementwise'] / 1e6:.0f} M/s, normal {r['normal'] / 1e6:.0f} M/s; "
-              f"one numpy call on a single double {_rates.call * 1e6:.2f} us")
+              f"one numpy call on a single double {_rates.call * 1e6:.2f} us; "
+              f"exp where its result underflows {_rates.underflow / 1e6:.0f} M/s")
         p = MPCParams()
         Q, L = p.Q, p.K
         W = segment_waypoints(np.zeros(2), np.array([3.0, 0.0]), 0.1)  # long enough for the full horizon
