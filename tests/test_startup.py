@@ -1,6 +1,5 @@
-"""What a sim trace imports: not what it does not use (joblib's parallel machinery, the hardware
-backend, the tag tracker, scikit-learn), and the session's files it writes without joblib's
-package read back with it."""
+"""What a sim trace imports: not what it does not use (joblib, the hardware backend, the tag
+tracker, rich's progress bar under -q, scikit-learn)."""
 
 import subprocess
 import sys
@@ -12,13 +11,9 @@ try:
     main(['trace', sys.argv[1], '-s', sys.argv[2], '--create', '-n', '6', '-q'])
 except SystemExit as exc:
     assert exc.code == 0, exc.code
-loaded = sorted(m for m in sys.modules if m.startswith(('joblib', 'selfid_cli.plants.hardware', 'sklearn')))
-print(' '.join(loaded))
-import joblib  # the real package after the bare one: its parallel machinery works, and it reads the files
-from selfid_cli.core.model import ManipulationModel
-assert joblib.Parallel(n_jobs=1)(joblib.delayed(abs)(-1) for _ in range(2)) == [1, 1]
-assert isinstance(joblib.load(sys.argv[2] + '/model.joblib'), ManipulationModel)
-print(sorted(joblib.load(sys.argv[2] + '/dataset.joblib')))
+print(' '.join(sorted(m for m in sys.modules if m.startswith(
+    ('joblib', 'selfid_cli.plants.hardware', 'selfid_cli.plants.sim.camera', 'sklearn', 'rich.progress')))))
+print('selfid_cli.plants.sim.plant' in sys.modules)
 """
 
 
@@ -27,7 +22,5 @@ def test_a_sim_trace_imports_only_what_it_uses(tmp_path):
     res = subprocess.run([sys.executable, "-c", PROBE, str(tmp_path / "short.yaml"), str(tmp_path / "s")],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
-    loaded, arrays = res.stdout.strip().splitlines()[-2:]
-    assert loaded.split() == ["joblib.backports", "joblib.compressor", "joblib.numpy_pickle",
-                              "joblib.numpy_pickle_compat", "joblib.numpy_pickle_utils"]
-    assert arrays == "['U', 'dZ', 'phase']"
+    loaded, traced = res.stdout.splitlines()[-2:]
+    assert loaded == "" and traced == "True", res.stdout
