@@ -78,6 +78,13 @@ def test_a_known_return_ratio(back_gain):
     st = hand_stats(_walk(u, lambda i, v, z: A @ v * (1.0 if out[i] > 0 else back_gain), noise=0.0005))
     assert st["out_backs"] == 15
     assert st["return_ratio"] == pytest.approx(1 - back_gain, abs=0.02)
+    # noise comparable to the motion: given the noise floor, an exact return's miss is corrected
+    noisy = _walk(u, lambda i, v, z: A @ v * (1.0 if out[i] > 0 else back_gain), noise=0.04, seed=8)
+    uncorrected = hand_stats(noisy, noise_mm=0.0)["return_ratio"]
+    corrected = hand_stats(noisy, noise_mm=0.04)["return_ratio"]
+    assert corrected <= uncorrected
+    if back_gain == 1.0:
+        assert corrected < 0.5 * uncorrected
 
 
 def test_slips_and_jumps_are_counted():

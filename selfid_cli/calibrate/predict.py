@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from selfid_cli.calibrate.series import Series
+from selfid_cli.calibrate.series import HELD_TOL, Series
 
 LENGTH_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)   # in typical steps
 NOISE_RATIOS = (1e-3, 1e-2, 0.1, 0.3, 1.0)   # noise variance over signal variance
@@ -58,12 +58,15 @@ def explained(dz: np.ndarray, pred: np.ndarray) -> float:
 
 
 def predictability(series: Series, v: np.ndarray, k: int, horizon: int) -> float:
-    """predict_k{k}: for each episode with at least k + horizon steps, a GP (``gp_predict``) fitted
+    """predict_k{k}: for each episode with at least k + horizon steps from its first step that
+    does not hold the controls (a scripted session's rest is skipped), a GP (``gp_predict``) fitted
     on its first k steps (normalised control -> dz) predicts the dz of the next ``horizon`` steps
     from their controls; the statistic is the median over episodes of the share of that motion
     explained (``explained``). NaN if no episode is long enough."""
     scores = []
+    still = np.abs(v).max(axis=1) < HELD_TOL if len(v) else np.zeros(0, bool)
     for ix in series.episodes():
+        ix = ix[np.argmax(~still[ix]):] if (~still[ix]).any() else ix[:0]  # from its first moving control
         if len(ix) < k + horizon:
             continue
         fit, test = ix[:k], ix[k:k + horizon]

@@ -248,10 +248,13 @@ def return_ratio(series: Series, v: np.ndarray, noise_mm: float) -> dict[str, fl
     within SAME_TOL), moving, directly followed in the same episode by at least n steps of its
     opposite (within SAME_TOL of -v); the back leg is the first n of them, so the controls sum
     to zero. excursion = |z after the out leg - z before it|, miss = |z after the back leg - z
-    before the out leg|; moves whose excursion is under the motion threshold are left out.
-    0: the object comes back exactly; 1: it stays where the out leg took it.
+    before the out leg|; moves whose excursion is under the motion threshold are left out. The
+    miss of an exact return is the difference of two noisy observations (E miss^2 = 4 sigma^2 in
+    the plane), so that is taken off: miss = sqrt(max(miss^2 - 4 sigma^2, 0)) (when the noise is
+    known). 0: the object comes back exactly; 1: it stays where the out leg took it.
     """
     thr = motion_threshold(noise_mm)
+    bias = 4.0 * noise_mm**2 if np.isfinite(noise_mm) else 0.0
     mov = moving(v)
     blocks = constant_runs(series, v)
     ratios = []
@@ -264,7 +267,8 @@ def return_ratio(series: Series, v: np.ndarray, noise_mm: float) -> dict[str, fl
         excursion = np.linalg.norm(series.z1[b - 1] - series.z0[a])
         if excursion <= max(thr, 1e-12):
             continue
-        ratios.append(np.linalg.norm(series.z1[c + n - 1] - series.z0[a]) / excursion)
+        miss2 = float(np.sum((series.z1[c + n - 1] - series.z0[a]) ** 2)) - bias
+        ratios.append(np.sqrt(max(miss2, 0.0)) / excursion)
     return {"return_ratio": float(np.median(ratios)) if ratios else NAN, "out_backs": float(len(ratios))}
 
 

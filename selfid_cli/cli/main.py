@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 
 from selfid_cli import __version__
+from selfid_cli.calibrate import cli as calibrate_cli
 from selfid_cli.config.resources import shipped_names
 from selfid_cli.errors import UserError
 from selfid_cli.runs import signals
@@ -35,6 +36,7 @@ session_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Mai
 app.add_typer(plant_app, name="plant")
 app.add_typer(hardware_app, name="hardware")
 app.add_typer(session_app, name="session")
+calibrate_cli.register(app, hardware_app)
 
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)

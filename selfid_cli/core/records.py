@@ -20,6 +20,7 @@ class Phase(enum.StrEnum):
     EXPLORE = "explore"   # an initial exploratory action (Alg. 2)
     ADAPT = "adapt"       # an adapting action of a model update (Alg. 1 line 9)
     MPC = "mpc"           # a control chosen by the MPC (Alg. 3)
+    SCRIPT = "script"     # a scripted step (`hardware characterize`), none of the algorithm's
 
 
 class RunStatus(enum.StrEnum):

@@ -57,7 +57,7 @@ SCHEMAS: dict[str, dict] = {
     "selfid.Run": {"type": "object", "properties": {"command": {"type": "string"}, "variant": {"type": "string"},
                                                      "seed": {"type": "integer"}, "info": {"type": "object"}}},
     "selfid.Control": {"type": "object", "properties": {
-        "t": {"type": "integer"}, "phase": {"type": "string", "enum": ["explore", "adapt", "mpc"]},
+        "t": {"type": "integer"}, "phase": {"type": "string", "enum": ["explore", "adapt", "mpc", "script"]},
         "u": _VEC, "applied": _VEC, "targets": _VEC, "clipped": {"type": "boolean"}}},
     "selfid.Observation": {"type": "object", "properties": {
         "t": {"type": "integer"}, "z_mm": _VEC, "z_true_mm": {"type": ["array", "null"], "items": {"type": "number"}}}},
