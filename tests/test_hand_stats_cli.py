@@ -1,0 +1,153 @@
+"""`selfid hand-stats` and `selfid hardware characterize` as a user runs them, on small data of the
+tests' own (synthetic reference files, the simulator, the emulated servos)."""
+
+import json
+
+import numpy as np
+import pytest
+from hwfakes import SyntheticCamera, hw_yaml
+from hwfakes import released as _released
+
+from selfid_cli.calibrate import characterize as ch
+from selfid_cli.calibrate.readers import read_log, read_reference
+
+
+def _reference_file(path, episodes=3, steps=60, end="drop"):
+    """A reference-format file: a linear hand at 10 Hz, each episode `steps` long, ending in `end`."""
+    rng = np.random.default_rng(0)
+    obs, nobs, act, time, ep = [], [], [], [], []
+    for e in range(episodes):
+        z = np.zeros(12)
+        for i in range(steps):
+            a = 0.01 * np.sign(rng.uniform(-1, 1, 2))
+            n = z.copy()
+            n[:2] = z[:2] + 0.02 * a + rng.normal(0, 3e-5, 2)  # 0.2 mm a step, metres
+            obs.append(z), nobs.append(n), act.append(a), time.append(0.1 * i), ep.append(e)
+            z = n
+    np.savez(path, obs=np.array(obs), nobs=np.array(nobs), act=np.array(act), time=np.array(time),
+             target=np.full((len(act), 2), np.nan), episode=np.array(ep, np.int32),
+             episode_source=np.array([f"e{e}.pkl" for e in range(episodes)]),
+             episode_end=np.array([end] * (episodes - 1) + ["ok"]))
+    return path
+
+
+def test_the_reference_reader_trims_as_its_readme_says(tmp_path):
+    s = read_reference(_reference_file(tmp_path / "cyl.npz"))
+    # 3 episodes of 60: 2 dropped at each start, 10 more at the end of the two that dropped
+    assert len(s) == 3 * 60 - 3 * 2 - 2 * 10 and s.name == "cyl"
+    assert s.ends == {0: "lost", 1: "lost", 2: "ok"}
+    assert np.allclose(np.median(np.linalg.norm(s.dz, axis=1)), 0.2 * np.sqrt(2), rtol=0.05)  # mm
+
+
+def test_hand_stats_of_the_reference_and_of_sim_logs_side_by_side(tmp_path, cli):
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    for name in ("a", "b"):
+        _reference_file(ref / f"{name}.npz")
+    log = tmp_path / "ch.mcap"
+    code, out, err = cli("hardware", "characterize", "--out", log, "-o", "orange_cube", "-q")
+    assert code == 0, out + err
+    assert "status    finished" in out and f"steps     {len(ch.script(2))}" in out
+    ls = read_log(log)
+    assert ls.group == "sim:ideal" and ls.object == "orange_cube" and len(ls.series) == len(ch.script(2))
+    assert set(ls.series.phase) == {"script"}
+    code, out, err = cli("hand-stats", log, "--reference", ref, "--json", tmp_path / "hs.json")
+    assert code == 0, err
+    assert "real median" in out and "x real" in out and "sim:ideal" in out
+    res = json.loads((tmp_path / "hs.json").read_text())
+    ideal = res["runs"]["sim:ideal"]["median"]
+    assert 0.07 < ideal["noise_mm"] < 0.13  # the ideal profile's 0.1 mm Gaussian, measured at rest
+    assert ideal["return_ratio"] < 0.3  # the ideal hand comes back (the noise taken off)
+    # |dz| / |v|: 0.2 sqrt(2) mm for a control of norm sqrt(2) typical steps
+    assert res["reference"]["median"]["response_mm"] == pytest.approx(0.2, rel=0.05)
+    r = res["runs"]["sim:ideal"]["ratio_to_reference"]["response_mm"]
+    assert r == pytest.approx(ideal["response_mm"] / res["reference"]["median"]["response_mm"])
+
+
+@pytest.mark.parametrize("args, says", [
+    ((), "give runs"),
+    (("nowhere.mcap",), "no such file or folder"),
+    (("--reference", "nowhere"), "not a folder"),
+    (("--reference", "."), "no .npz files"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, cli, monkeypatch, args, says):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli("hand-stats", *args)
+    assert code == 2 and says in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_file_that_is_not_a_log_or_reference_is_named(tmp_path, cli):
+    (tmp_path / "x.mcap").write_bytes(b"not mcap")
+    code, _, err = cli("hand-stats", tmp_path / "x.mcap")
+    assert code == 2 and "x.mcap: not an MCAP file" in err
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    (ref / "bad.npz").write_bytes(b"junk")
+    code, _, err = cli("hand-stats", "--reference", ref)
+    assert code == 2 and "bad.npz: not a reference-data file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_characterize_refuses_to_overwrite(tmp_path, cli):
+    log = tmp_path / "c.mcap"
+    log.write_bytes(b"keep")
+    code, _, err = cli("hardware", "characterize", "--out", log, "-q")
+    assert code == 2 and "exists already" in err and log.read_bytes() == b"keep"
+
+
+def test_the_script_has_rest_jogs_holds_and_reversals():
+    steps = ch.script(2)
+    u = np.array([s.u for s in steps])
+    assert np.allclose(u.sum(axis=0), 0)  # every jog comes back: the hand ends where it started
+    parts = {s.part.split()[0] for s in steps}
+    assert parts == {"rest", "jog", "hold", "reversal"}
+    assert {abs(x) for x in u.ravel()} >= set(ch.SIZES)
+
+
+# -- on the hardware test path: the emulated servos through the real dynamixel-sdk --------------
+@pytest.fixture
+def hw_run(tmp_path, emu, monkeypatch):
+    (tmp_path / "hw.yaml").write_text(hw_yaml(emu.port))
+    (tmp_path / "run.yaml").write_text(f"backend: hardware\nhardware: {tmp_path / 'hw.yaml'}\n")
+    cam = SyntheticCamera(emu)
+    monkeypatch.setattr("selfid_cli.plants.hardware.plant.open_source", lambda cfg: cam)
+    goals: list[dict] = []
+    from selfid_cli.plants.hardware.bus import DynamixelBus
+    write = DynamixelBus.write_goals
+
+    def spy(self, g, limits, *a, **kw):
+        goals.append((dict(g), dict(limits)))
+        return write(self, g, limits, *a, **kw)
+    monkeypatch.setattr(DynamixelBus, "write_goals", spy)
+    return tmp_path / "run.yaml", cam, goals
+
+
+def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkeypatch):
+    run, cam, goals = hw_run
+    full = ch.script(2, sizes=(6.0,), rest=8)  # large jogs: the travel's ends clip them
+    steps = full[:8 + 4 * ch.JOG_STEPS]  # rest, then out and back along +control 0 and -control 0
+    monkeypatch.setattr(ch, "script", lambda c: steps)
+    log = tmp_path / "hw.mcap"
+    code, out, err = cli("hardware", "characterize", "--out", log, "--config", run, "-o", "mug", "-q")
+    assert code == 0, out + err
+    assert _released(emu)
+    ls = read_log(log)
+    assert ls.group == "hardware" and ls.object == "mug" and len(ls.series) == len(steps)
+    assert np.abs(ls.series.dz).max() > 0.05  # the tag moved with the servos
+    assert goals and all(lo <= g[i] <= hi for g, lim in goals for i, (lo, hi) in lim.items())
+
+
+def test_characterize_stopped_by_a_servo_error_releases_torque_and_keeps_the_log(tmp_path, emu, hw_run, cli):
+    run, cam, _ = hw_run
+    real_read = cam.read
+
+    def read_and_fail():
+        if cam.frames == 40:
+            emu.servos[3].hardware_error = 1 << 5  # overload, mid-script
+        return real_read()
+    cam.read = read_and_fail
+    log = tmp_path / "hw.mcap"
+    code, out, err = cli("hardware", "characterize", "--out", log, "--config", run, "-q")
+    assert code == 1 and "status    fault" in out and "servo 3: overload" in out
+    assert _released(emu)
+    ls = read_log(log)
+    assert 0 < len(ls.series) < len(ch.script(2)) and ls.series.ends == {0: "stopped"}
