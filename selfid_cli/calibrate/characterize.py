@@ -108,10 +108,10 @@ def characterize(obj: str, backend: str | None, config: str | None, out: str, se
     """The command: build the plant of the configured backend holding ``obj``, run the script,
     write the log to ``out`` (a new .mcap file: an existing one is refused, not overwritten)."""
     from selfid_cli.config import run as configmod
-    from selfid_cli.runs import signals
     from selfid_cli.errors import UserError
     from selfid_cli.logs.writer import McapLog
     from selfid_cli.plants import registry
+    from selfid_cli.runs import signals
     from selfid_cli.runs.runinfo import RunInfo
     from selfid_cli.store.durable import versions
 

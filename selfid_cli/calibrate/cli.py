@@ -21,8 +21,8 @@ def hand_stats(runs: list[str] = typer.Argument(None, help="MCAP logs, session o
     """
     from rich.console import Console
 
-    from selfid_cli.store import durable as storage
     from selfid_cli.calibrate import handstats
+    from selfid_cli.store import durable as storage
 
     if not runs and reference is None:
         raise UserError("give runs (MCAP logs, session or sweep folders) or --reference DIR, or both")
