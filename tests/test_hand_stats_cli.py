@@ -2,7 +2,9 @@
 tests' own (synthetic reference files, the simulator, the emulated servos)."""
 
 import json
+import signal
 
+import blocking
 import numpy as np
 import pytest
 from hwfakes import SyntheticCamera, hw_yaml
@@ -10,6 +12,7 @@ from hwfakes import released as _released
 
 from selfid_cli.calibrate import characterize as ch
 from selfid_cli.calibrate.readers import read_log, read_reference
+from selfid_cli.logs.writer import read_log as read_log_messages
 
 
 def _reference_file(path, episodes=3, steps=60, end="drop"):
@@ -151,3 +154,33 @@ def test_characterize_stopped_by_a_servo_error_releases_torque_and_keeps_the_log
     assert _released(emu)
     ls = read_log(log)
     assert 0 < len(ls.series) < len(ch.script(2)) and ls.series.ends == {0: "stopped"}
+
+
+# -- any backend: the toy plant (tests/toybackend.py), a linear hand with known answers ----------
+def test_characterize_on_a_linear_toy_hand_gives_its_known_statistics(toy, tmp_path, cli):
+    log = tmp_path / "toy.mcap"
+    code, out, err = cli("hardware", "characterize", "--out", log, "--backend", "toy", "-q")
+    assert code == 0, out + err
+    code, out, err = cli("hand-stats", log, "--json", tmp_path / "hs.json")
+    assert code == 0, err
+    st = json.loads((tmp_path / "hs.json").read_text())["runs"]["toy"]["median"]
+    assert st["noise_mm"] == pytest.approx(0.02, rel=0.2)  # the toy's measurement noise, at rest
+    assert st["return_ratio"] < 0.1 and st["continuation"] == pytest.approx(-1, abs=0.1)
+    assert st["steps_to_reverse"] == 1 and st["slip_pct"] == 0
+    A = np.array([[0.3, -0.2], [0.25, 0.35]])  # the toy's map: its 2-unit steps along (1, 1) move 1.2 mm
+    moved = np.array([np.linalg.norm(A @ step.u) for step in ch.script(2)])  # along (1, -1): 1.02 mm, noise decides
+    assert 100 * np.mean(moved > 1.1) <= st["jump_pct"] <= 100 * np.mean(moved > 0.9)
+    assert st["drift_mm_per_step"] < 0.01  # nothing creeps on a linear hand (the noise's share only)
+
+
+def test_ctrl_c_mid_script_finishes_the_log(toy, tmp_path):
+    cfg, marker = blocking.toy_config(tmp_path, block_after=30)
+    log = tmp_path / "toy.mcap"
+    proc = blocking.start(["hardware", "characterize", "--out", log, "--config", cfg, "-q"], marker)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, out + err
+    summary = read_log_messages(log)["summary"][0]
+    # the plant waits inside its 30th step: 29 were done, the 30th in flight
+    assert summary["status"] == "interrupted" and summary["actions"] == 29
+    assert len(read_log(log).series) == 29 and read_log(log).series.ends == {0: "cut"}

@@ -103,10 +103,12 @@ def run(plant: Plant, steps: list[ScriptStep], sink: Callable[[Record], None],
     return Outcome("finished", len(steps))
 
 
-def characterize(obj: str, backend: str | None, config: str | None, out: str, seed: int,
+def characterize(obj: str | None, backend: str | None, config: str | None, out: str, seed: int,
                  progress: Callable[[int, int], None] = lambda i, n: None) -> Outcome:
-    """The command: build the plant of the configured backend holding ``obj``, run the script,
-    write the log to ``out`` (a new .mcap file: an existing one is refused, not overwritten)."""
+    """The command: build the plant of the configured backend holding ``obj`` (None: the
+    backend's default object), run the script, write the log to ``out`` (a new .mcap file: an
+    existing one is refused, not overwritten). A stop signal ends it with the log finished
+    (status 'interrupted') and the plant closed, and propagates."""
     from selfid_cli.config import run as configmod
     from selfid_cli.errors import UserError
     from selfid_cli.logs.writer import McapLog
@@ -123,8 +125,9 @@ def characterize(obj: str, backend: str | None, config: str | None, out: str, se
     if not path.parent.is_dir():
         raise UserError(f"--out {out}: its folder does not exist")
     cfg = configmod.load_run_config(config, None, backend)
-    ref = registry.get(cfg.backend).check_object(cfg.plant, obj)
-    steps = script(registry.get(cfg.backend).controls(cfg.plant))
+    chosen = registry.get(cfg.backend)
+    ref = chosen.check_object(cfg.plant, obj if obj is not None else chosen.default_object)
+    steps = script(chosen.controls(cfg.plant))
     info = RunInfo(command="characterize", variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend,
                    object=ref.name, object_spec=ref.spec, object_params=ref.params, versions=versions())
     plant = registry.make_plant(cfg.backend, cfg.plant, ref.spec, np.random.SeedSequence(seed), seed)

@@ -58,18 +58,16 @@ def characterize(out: str = typer.Option(..., "--out", help="The log to write (a
     from rich.console import Console
 
     from selfid_cli.calibrate import characterize as ch
-    from selfid_cli.plants import registry
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
-    name = obj if obj is not None else registry.get(backend).default_object if backend else "orange_cube"
     show = not quiet and err.is_terminal
 
     def progress(i: int, n: int) -> None:
         if show:
             err.print(f"\rcharacterize {i}/{n}", end="", markup=False)
 
-    outcome = ch.characterize(name, backend, config, out, seed, progress)
+    outcome = ch.characterize(obj, backend, config, out, seed, progress)
     if show:
         err.print("", markup=False)
     con.print(f"status    {outcome.status}" + (f": {outcome.reason}" if outcome.reason else ""), markup=False)
