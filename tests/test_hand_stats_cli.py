@@ -102,7 +102,7 @@ def test_the_script_has_rest_jogs_holds_and_reversals():
     u = np.array([s.u for s in steps])
     assert np.allclose(u.sum(axis=0), 0)  # every jog comes back: the hand ends where it started
     parts = {s.part.split()[0] for s in steps}
-    assert parts == {"rest", "jog", "hold", "reversal"}
+    assert parts == {"rest", "jog", "pause", "hold", "reversal"}
     assert {abs(x) for x in u.ravel()} >= set(ch.SIZES)
 
 
@@ -127,7 +127,7 @@ def hw_run(tmp_path, emu, monkeypatch):
 def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkeypatch):
     run, cam, goals = hw_run
     full = ch.script(2, sizes=(6.0,), rest=8)  # large jogs: the travel's ends clip them
-    steps = full[:8 + 4 * ch.JOG_STEPS]  # rest, then out and back along +control 0 and -control 0
+    steps = full[:8 + 4 * ch.JOG_STEPS + 2]  # rest, then out and back along +control 0 and -control 0
     monkeypatch.setattr(ch, "script", lambda c: steps)
     log = tmp_path / "hw.mcap"
     code, out, err = cli("hardware", "characterize", "--out", log, "--config", run, "-o", "mug", "-q")
@@ -167,6 +167,8 @@ def test_characterize_on_a_linear_toy_hand_gives_its_known_statistics(toy, tmp_p
     assert st["noise_mm"] == pytest.approx(0.02, rel=0.2)  # the toy's measurement noise, at rest
     assert st["return_ratio"] < 0.1 and st["continuation"] == pytest.approx(-1, abs=0.1)
     assert st["steps_to_reverse"] == 1 and st["slip_pct"] == 0
+    # every jog, and each pair of neighbouring reversal blocks (+d then -d, -d then +d)
+    assert st["out_backs"] == len(ch.SIZES) * len(ch.directions(2)) + 2 * (2 * ch.REVERSAL_CYCLES - 1)
     A = np.array([[0.3, -0.2], [0.25, 0.35]])  # the toy's map: its 2-unit steps along (1, 1) move 1.2 mm
     moved = np.array([np.linalg.norm(A @ step.u) for step in ch.script(2)])  # along (1, -1): 1.02 mm, noise decides
     assert 100 * np.mean(moved > 1.1) <= st["jump_pct"] <= 100 * np.mean(moved > 0.9)

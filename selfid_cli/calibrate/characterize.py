@@ -1,8 +1,8 @@
 """`selfid hardware characterize`: a short scripted session that shows how a hand responds.
 
 The script (``script``, pure) is the same on every backend: rest (the controls held: the noise
-floor), out-and-back jogs of several sizes along each control and their sum and difference (the
-return ratio), a displacement held for a while (drift under held controls), and back-and-forth
+floor), out-and-back jogs of several sizes along each control and their sum and difference, each
+followed by one held step (the return ratio), a displacement held for a while (drift under held controls), and back-and-forth
 blocks (the response to a reversal). ``run`` executes it through the Plant port only -- the
 plant clips every step to its range (the hardware backend: to each motor's calibrated travel)
 and its context manager releases the torque on every way out -- and writes the ordinary selfid
@@ -48,13 +48,14 @@ def directions(control_dim: int) -> list[np.ndarray]:
 
 
 def script(control_dim: int, sizes: tuple[float, ...] = SIZES, rest: int = REST_STEPS) -> list[ScriptStep]:
-    """The scripted steps, in order (a few hundred; 218 for two controls and the defaults)."""
+    """The scripted steps, in order (a few hundred; 236 for two controls and the defaults)."""
     zero = np.zeros(control_dim)
     steps = [ScriptStep("rest", zero) for _ in range(rest)]
     for size in sizes:
         for d in directions(control_dim):
             steps += [ScriptStep(f"jog {size:g} out", size * d) for _ in range(JOG_STEPS)]
             steps += [ScriptStep(f"jog {size:g} back", -size * d) for _ in range(JOG_STEPS)]
+            steps.append(ScriptStep("pause", zero))  # so that each jog's out leg is a run of its own
     big = max(sizes)
     for d in directions(control_dim)[:2]:
         steps += [ScriptStep("hold out", big * d) for _ in range(JOG_STEPS)]

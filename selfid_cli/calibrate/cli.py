@@ -49,7 +49,7 @@ def characterize(out: str = typer.Option(..., "--out", help="The log to write (a
                  seed: int = typer.Option(0, "--seed", help="Seed of the plant's randomness (the simulator)."),
                  quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line.")) -> None:
     """A short scripted session for the hand's statistics: rest, out-and-back jogs of 0.5, 1 and 2
-    units, held displacements, reversals (about 220 steps); writes an ordinary selfid log that
+    units, held displacements, reversals (about 240 steps); writes an ordinary selfid log that
     `selfid hand-stats` reads (docs/hardware.md, "Characterize your hand").
 
     Every step goes through the plant: clipped to the calibrated travel, torque released at the end,

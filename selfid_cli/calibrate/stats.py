@@ -31,7 +31,7 @@ from selfid_cli.calibrate.series import (
     typical_step,
 )
 
-MIN_REST = 8          # held steps needed to measure the noise at rest
+MIN_REST = 8          # observations at rest needed to measure the noise there
 GRID = 3              # the workspace is cut into GRID x GRID cells of equal occupancy
 MIN_BIN = 5           # steps a (cell, direction) bin needs for its median gain
 SLIP_FACTOR = 5.0     # a slip: a step's motion above this many times its local response (+ noise)
@@ -85,23 +85,49 @@ def motion_threshold(noise_mm: float) -> float:
     return 3.0 * np.sqrt(2.0) * noise_mm if np.isfinite(noise_mm) else 0.0
 
 
+def held_runs(series: Series, v: np.ndarray) -> list[tuple[int, int]]:
+    """The runs [a, b) of at least MIN_HOLD held steps in a row, in one episode."""
+    h = held(v)
+    same = h[1:] & h[:-1] if len(h) > 1 else np.zeros(0, bool)
+    return [(a, b) for a, b in runs(series, same) if h[a] and b - a >= MIN_HOLD]
+
+
+def _run_positions(series: Series, a: int, b: int) -> np.ndarray:
+    """(b - a + 1, 2) the POMs observed around the steps a..b-1: before each, and after the last."""
+    return np.vstack([series.z0[a:b], series.z1[b - 1]])
+
+
+def _line_fit(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(slope per step (2,), residuals (m, 2)) of a least-squares line through m positions."""
+    k = np.arange(len(z)) - (len(z) - 1) / 2
+    slope = k @ (z - z.mean(axis=0)) / (k @ k)
+    return slope, z - z.mean(axis=0) - np.outer(k, slope)
+
+
 def noise_floor(series: Series, v: np.ndarray | None = None) -> tuple[float, float, str]:
     """(sigma_x, sigma_y, source): the measurement noise per axis, mm.
 
-    At rest: with at least MIN_REST held steps (controls held), each held step's displacement is
-    the difference of two noisy observations; sigma = robust_std(dz) / sqrt(2) per axis (the
-    median removed, so a steady drift does not count). Without them, from constant-control
-    steps: the second difference of the POM over two steps of one control in one episode,
-    z[i+2] - 2 z[i+1] + z[i], carries 6 sigma^2 of noise; sigma = robust_std / sqrt(6). That one
-    is an upper bound: it also holds the motion's own change from step to step (the reference
-    data has no held steps). ('none', NaN) if neither exists.
+    At rest: over the runs of at least MIN_HOLD held steps (``held_runs``), the residuals of the
+    observed POMs from a least-squares line through each run (so that a steady creep does not
+    count), each run's scaled by sqrt(m / (m - 2)) for the line's two parameters; residuals over
+    5 robust stds (a slip while held) are left out; sigma = their root mean square per axis. It
+    needs MIN_REST observations. Without them, from constant-control steps: the second
+    difference of the POM over two steps of one control in one episode, z[i+2] - 2 z[i+1] + z[i],
+    carries 6 sigma^2 of noise; sigma = robust_std / sqrt(6). That one is an upper bound: it
+    also holds the motion's own change from step to step (the reference data has no held
+    steps). ('none', NaN) if neither exists.
     """
     v = normalised(series) if v is None else v
-    dz = series.dz
-    rest = held(v)
-    if rest.sum() >= MIN_REST:
-        sx, sy = robust_std(dz[rest]) / np.sqrt(2.0)
+    resid = []
+    for a, b in held_runs(series, v):
+        z = _run_positions(series, a, b)
+        resid.append(_line_fit(z)[1] * np.sqrt(len(z) / (len(z) - 2)))
+    if resid and sum(map(len, resid)) >= MIN_REST:
+        r = np.vstack(resid)
+        keep = np.all(np.abs(r) <= 5 * np.maximum(robust_std(r), 1e-12), axis=1)
+        sx, sy = np.sqrt((r[keep] ** 2).mean(axis=0))
         return float(sx), float(sy), "rest"
+    dz = series.dz
     if len(series) > 1:
         pair = series.same_episode_as_next() & (np.abs(np.diff(v, axis=0)).max(axis=1) <= SAME_TOL)
         if pair.sum() >= MIN_REST:
@@ -286,26 +312,20 @@ def slips(series: Series, v: np.ndarray, noise_mm: float) -> dict[str, float]:
 
 
 def drift(series: Series, v: np.ndarray) -> dict[str, float]:
-    """drift_mm_per_step: over runs of at least MIN_HOLD held steps in one episode, the median
-    of the speed of a least-squares line through the run's POMs (the n + 1 observations around
-    its n steps), mm per step; drift_mm_per_s: the same per second, from the steps' times. A line
-    rather than the end points, so that the noise counts less (it still adds about
-    sigma sqrt(12) / n^1.5 per step)."""
-    h = held(v)
-    same = h[1:] & h[:-1] if len(h) > 1 else np.zeros(0, bool)
+    """drift_mm_per_step: over runs of at least MIN_HOLD held steps in one episode
+    (``held_runs``), the median of the speed of a least-squares line through the run's POMs
+    (the n + 1 observations around its n steps), mm per step; drift_mm_per_s: the same per
+    second, from the steps' times. A line rather than the end points, so that the noise counts
+    less (it still adds about sigma sqrt(12) / n^1.5 per step)."""
     per_step, per_s = [], []
-    for a, b in runs(series, same):
+    for a, b in held_runs(series, v):
         n = b - a
-        if not h[a] or n < MIN_HOLD:
-            continue
-        z = np.vstack([series.z0[a:b], series.z1[b - 1]])
-        k = np.arange(n + 1) - n / 2
-        slope = k @ (z - z.mean(axis=0)) / (k @ k)
-        per_step.append(np.linalg.norm(slope))
-        if series.t is not None and n > 1 and np.all(np.isfinite(series.t[a:b])):
+        speed = float(np.linalg.norm(_line_fit(_run_positions(series, a, b))[0]))
+        per_step.append(speed)
+        if series.t is not None and np.all(np.isfinite(series.t[a:b])):
             dt = (series.t[b - 1] - series.t[a]) / (n - 1)
             if dt > 0:
-                per_s.append(np.linalg.norm(slope) / dt)
+                per_s.append(speed / dt)
     return {"drift_mm_per_step": float(np.median(per_step)) if per_step else NAN,
             "drift_mm_per_s": float(np.median(per_s)) if per_s else NAN}
 
