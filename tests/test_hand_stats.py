@@ -130,6 +130,8 @@ def test_the_gain_spread_across_the_workspace():
     uniform = hand_stats(_walk(u, lambda i, v, z: A @ v - 0.05 * z, noise=0.001))
     varied = hand_stats(_walk(u, lambda i, v, z: A @ v * max(0.2, 1 + 0.6 * z[0]) - 0.05 * z, noise=0.001))
     assert uniform["gain_cv"] < 0.15 < 0.3 < varied["gain_cv"]  # the walk keeps |x| < 1.5 mm
+    # per step, the gain varies with the direction too (A is not a rotation): the spread is larger
+    assert uniform["step_gain_cv"] > uniform["gain_cv"]
 
 
 def test_exploration_motion_fraction():

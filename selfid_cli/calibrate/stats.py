@@ -57,6 +57,7 @@ STATISTICS: dict[str, Stat] = {
     "noise_y_mm": Stat("position noise, y", "mm", False),
     "response_mm": Stat("response per typical step", "mm"),
     "gain_cv": Stat("local gain's spread across the workspace (robust CV)", ""),
+    "step_gain_cv": Stat("per-step gain's spread (robust CV)", ""),
     "continuation": Stat("first step after a reversal: motion along the old direction / old speed", ""),
     "steps_to_reverse": Stat("steps until the object reverses (median)", "steps"),
     "travel_to_reverse": Stat("travel the old way before it reverses (old steps)", "steps"),
@@ -164,10 +165,16 @@ def response(series: Series, v: np.ndarray | None = None) -> dict[str, float]:
     gain, its median |dz| / |v|. Each local gain is divided by the median of its direction's
     local gains (so directions of different gain compare), and gain_cv = robust_std / median of
     these ratios. NaN with fewer than 3 bins.
+
+    step_gain_cv: robust_std / median of the moving steps' own gains |dz| / |v|, whatever their
+    place and direction (what varies from step to step, the noise's share included).
     """
     v = normalised(series) if v is None else v
     mask, gain, bins = _gains(series, v)
-    out = {"response_mm": float(np.median(gain[mask])) if mask.any() else NAN, "gain_cv": NAN}
+    out = {"response_mm": NAN, "gain_cv": NAN, "step_gain_cv": NAN}
+    if mask.any():
+        med = float(np.median(gain[mask]))
+        out.update(response_mm=med, step_gain_cv=float(robust_std(gain[mask]) / med) if med > 0 else NAN)
     ratios = []
     for d in range(8):
         local = [np.median(gain[mask & (bins == b)]) for b in np.unique(bins[mask & (bins % 8 == d)])
