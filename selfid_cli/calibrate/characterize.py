@@ -51,7 +51,9 @@ def script(control_dim: int, sizes: tuple[float, ...] = SIZES, rest: int = REST_
     """The scripted steps, in order (a few hundred; 236 for two controls and the defaults)."""
     zero = np.zeros(control_dim)
     steps = [ScriptStep("rest", zero) for _ in range(rest)]
-    for size in sizes:
+    # the largest jogs first: on the hand the tag is then seen to move early (the hardware plant's
+    # motion watch stops a run whose tag stays put for tracker.motion_check_units of control)
+    for size in sorted(sizes, reverse=True):
         for d in directions(control_dim):
             steps += [ScriptStep(f"jog {size:g} out", size * d) for _ in range(JOG_STEPS)]
             steps += [ScriptStep(f"jog {size:g} back", -size * d) for _ in range(JOG_STEPS)]

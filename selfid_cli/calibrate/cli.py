@@ -16,7 +16,7 @@ def hand_stats(runs: list[str] = typer.Argument(None, help="MCAP logs, session o
     """The hand statistics of runs beside the real hand's: noise, response, reversals, return,
     slips, drift, grasp losses, predictability (docs/sim.md, "Hand statistics").
 
-    Logs are grouped by simulated profile (or backend) and object; a group's value is the median
+    Logs are grouped by hand (sim:ideal, sim:hardware, hardware: the real one) and object; a group's value is the median
     over its objects, the ratio is to the reference's median of objects.
     """
     from rich.console import Console
@@ -48,7 +48,7 @@ def characterize(out: str = typer.Option(..., "--out", help="The log to write (a
                                                    "(e.g. 'backend: hardware' and 'hardware: my_model_o.yaml')."),
                  seed: int = typer.Option(0, "--seed", help="Seed of the plant's randomness (the simulator)."),
                  quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line.")) -> None:
-    """A short scripted session for the hand's statistics: rest, out-and-back jogs of 0.5, 1 and 2
+    """A short scripted session for the hand's statistics: rest, out-and-back jogs of 2, 1 and 0.5
     units, held displacements, reversals (about 240 steps); writes an ordinary selfid log that
     `selfid hand-stats` reads (docs/hardware.md, "Characterize your hand").
 

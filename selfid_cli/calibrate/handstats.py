@@ -1,6 +1,6 @@
 """`selfid hand-stats`: the hand statistics of runs and of the reference data, side by side.
 
-Runs are grouped by the hand they ran on (the simulated profile, or the backend) and their
+Runs are grouped by the hand they ran on (``readers.LogSeries.group``: 'sim:ideal', 'hardware', ...) and their
 object; one object's logs are pooled into one series of episodes (so a `hardware characterize`
 log's rest frames give its traces' noise floor), each object's statistics computed, and a
 group's value is the median over its objects -- as the reference's is the median over its
