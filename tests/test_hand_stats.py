@@ -119,6 +119,8 @@ def test_predictability_of_a_linear_hand_from_varied_and_from_constant_first_act
     varied = rng.uniform(-1, 1, (60, 2))
     st = hand_stats(_walk(varied, _linear, noise=0.002))
     assert st["predict_k10"] > 0.8 and st["predict_k30"] > 0.95
+    scripted = _walk(varied, _linear, noise=0.002, phase=np.array(["script"] * len(varied)))
+    assert np.isnan(hand_stats(scripted)["predict_k10"])  # a scripted session is no run
     blocky = np.concatenate([np.tile([[1.0, 1.0]], (30, 1)), rng.uniform(-1, 1, (30, 2))])
     assert hand_stats(_walk(blocky, _linear, noise=0.002))["predict_k30"] < 0.5
 

@@ -59,13 +59,15 @@ def explained(dz: np.ndarray, pred: np.ndarray) -> float:
 
 def predictability(series: Series, v: np.ndarray, k: int, horizon: int) -> float:
     """predict_k{k}: for each episode with at least k + horizon steps from its first step that
-    does not hold the controls (a scripted session's rest is skipped), a GP (``gp_predict``) fitted
+    does not hold the controls (scripted sessions, phase 'script', are left out), a GP (``gp_predict``) fitted
     on its first k steps (normalised control -> dz) predicts the dz of the next ``horizon`` steps
     from their controls; the statistic is the median over episodes of the share of that motion
     explained (``explained``). NaN if no episode is long enough."""
     scores = []
     still = np.abs(v).max(axis=1) < HELD_TOL if len(v) else np.zeros(0, bool)
     for ix in series.episodes():
+        if series.phase is not None and np.all(series.phase[ix] == "script"):
+            continue  # a scripted session (`hardware characterize`) is no run of the algorithm
         ix = ix[np.argmax(~still[ix]):] if (~still[ix]).any() else ix[:0]  # from its first moving control
         if len(ix) < k + horizon:
             continue
