@@ -126,7 +126,7 @@ def hw_run(tmp_path, emu, monkeypatch):
 
 def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkeypatch):
     run, cam, goals = hw_run
-    full = ch.script(2, sizes=(6.0,), rest=8)  # large jogs: the travel's ends clip them
+    full = ch.script(2, sizes=(6.0,), rest=8)  # 6-unit steps: the hand's largest (servos.max_step_units)
     steps = full[:8 + 4 * ch.JOG_STEPS + 2]  # rest, then out and back along +control 0 and -control 0
     monkeypatch.setattr(ch, "script", lambda c: steps)
     log = tmp_path / "hw.mcap"
@@ -136,7 +136,11 @@ def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkey
     ls = read_log(log)
     assert ls.group == "hardware" and ls.object == "mug" and len(ls.series) == len(steps)
     assert np.abs(ls.series.dz).max() > 0.05  # the tag moved with the servos
-    assert goals and all(lo <= g[i] <= hi for g, lim in goals for i, (lo, hi) in lim.items())
+    # every goal sent lies in its motor's calibrated travel (hw_yaml's min and max, of 4095 ticks)
+    from selfid_cli.plants.hardware.config import load_hardware_config
+    travel = {m.id: (round(4095 * m.min), round(4095 * m.max)) for m in load_hardware_config(
+        str(tmp_path / "hw.yaml")).servos.motors}
+    assert goals and all(travel[i][0] <= g <= travel[i][1] for sent, _ in goals for i, g in sent.items())
 
 
 def test_characterize_stopped_by_a_servo_error_releases_torque_and_keeps_the_log(tmp_path, emu, hw_run, cli):
