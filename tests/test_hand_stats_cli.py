@@ -42,6 +42,7 @@ def test_the_reference_reader_trims_as_its_readme_says(tmp_path):
     assert np.allclose(np.median(np.linalg.norm(s.dz, axis=1)), 0.2 * np.sqrt(2), rtol=0.05)  # mm
 
 
+@pytest.mark.slow  # a whole command: the emulated hand, a subprocess or the simulator (seconds)
 def test_hand_stats_of_the_reference_and_of_sim_logs_side_by_side(tmp_path, cli):
     ref = tmp_path / "ref"
     ref.mkdir()
@@ -124,6 +125,7 @@ def hw_run(tmp_path, emu, monkeypatch):
     return tmp_path / "run.yaml", cam, goals
 
 
+@pytest.mark.slow  # a whole command: the emulated hand, a subprocess or the simulator (seconds)
 def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkeypatch):
     run, cam, goals = hw_run
     full = ch.script(2, sizes=(6.0,), rest=8)  # 6-unit steps: the hand's largest (servos.max_step_units)
@@ -143,6 +145,7 @@ def test_characterize_on_the_hardware_backend(tmp_path, emu, hw_run, cli, monkey
     assert goals and all(travel[i][0] <= g <= travel[i][1] for sent, _ in goals for i, g in sent.items())
 
 
+@pytest.mark.slow  # a whole command: the emulated hand, a subprocess or the simulator (seconds)
 def test_characterize_stopped_by_a_servo_error_releases_torque_and_keeps_the_log(tmp_path, emu, hw_run, cli):
     run, cam, _ = hw_run
     real_read = cam.read
@@ -179,6 +182,7 @@ def test_characterize_on_a_linear_toy_hand_gives_its_known_statistics(toy, tmp_p
     assert st["drift_mm_per_step"] < 0.01  # nothing creeps on a linear hand (the noise's share only)
 
 
+@pytest.mark.slow  # a whole command: the emulated hand, a subprocess or the simulator (seconds)
 def test_ctrl_c_mid_script_finishes_the_log(toy, tmp_path):
     cfg, marker = blocking.toy_config(tmp_path, block_after=30)
     log = tmp_path / "toy.mcap"
