@@ -1,6 +1,6 @@
 """A fault-injection soak of the hardware backend: exploration steps through dynamixel-sdk's port
 against the project's Protocol 2.0 emulator, with status packets dropped, CRC-corrupted,
-truncated and sent late past the reply timeout.
+truncated and sent late past all the tries of a read.
 
 ``--steps`` exploration steps (random actions in [-l, l]^2, as `explore` makes, through
 ``HardwarePlant.execute``: sync write of the goals, state reads until the motion settles, the
@@ -10,12 +10,17 @@ logs every status packet it meant to send (request index, servo, parameters, fau
 every reply it took as an answer (request index, servo, parameters): each taken value is
 checked against the one the emulator sent for that very request, from its registers, and must
 not be one that was faulted (a late reply is whole, only late: it may be taken). A step whose
-transactions fail within the step's retry budget is counted as lost and the soak goes on.
+transactions fail (no valid reply within the tries or the step's retry budget) is counted as
+lost and the soak goes on; a step stopped for any other reason is counted apart (it should not
+happen: the bus is on trial, and the camera is one still frame, so the tag-motion checks are off).
+A late reply is ``--late-s`` late (0.3 s: past the four tries of any read at LATENCY_TIMER 16,
+about 170 ms, and inside the next read's), so the whole bus waits and the next transactions'
+replies come late too.
 
-    .venv/bin/python benchmarks/hw_fault_soak.py [--steps 2000] [--seed 0] [--latency-timer 16]
+    .venv/bin/python benchmarks/hw_fault_soak.py [--steps 10000] [--seed 0] [--latency-timer 16]
+        [--drop 0.0067 --corrupt 0.0067 --truncate 0 --late 0.0067 --late-s 0.3]
 
-The camera is one still frame (the bus is what is soaked here). Prints retries, stale and
-garbled packets discarded, steps lost, misread values.
+Prints retries, stale and garbled packets discarded, steps lost (and why), misread values.
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ camera: {{source: unused, width: 640, height: 480, fx: 600.0, fy: 600.0, cx: 320
           warmup_frames: 0, flush_frames: 0}}
 # one still frame (the bus is on trial, not the camera): no frozen-feed or tag-motion checks
 tracker: {{tag_id: 0, tag_size_mm: 30.0, frames_per_observation: 1, max_retry_frames: 5, frozen_frames: 0,
-          motion_check_units: 0}}
+          motion_check_units: 0, motion_check_actions: 0}}
 """
 
 
@@ -69,12 +74,12 @@ class StillCamera:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--steps", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=0)
-    for name in ("drop", "corrupt", "truncate", "late"):
-        ap.add_argument(f"--{name}", type=float, default=0.01, help=f"share of status packets {name}")
+    for name, share in (("drop", 0.02 / 3), ("corrupt", 0.02 / 3), ("truncate", 0.0), ("late", 0.02 / 3)):
+        ap.add_argument(f"--{name}", type=float, default=share, help=f"share of status packets {name}")
     ap.add_argument("--latency-timer", type=int, default=16, help="ms, the SDK's reply timeout is 2x this + 2 ms")
-    ap.add_argument("--late-s", type=float, default=None, help="how late (default: 1.5x the short reply timeout)")
+    ap.add_argument("--late-s", type=float, default=0.3, help="how late, s (default 0.3: past all four tries)")
     args = ap.parse_args()
 
     import dynamixel_sdk.port_handler as ph
@@ -85,7 +90,8 @@ def main() -> None:
     from selfid_cli.plants.hardware.emulator.faults import FaultPlan
     from selfid_cli.plants.hardware.plant import HardwarePlant
 
-    late_s = args.late_s if args.late_s is not None else 1.5 * (2 * args.latency_timer + 2) / 1000
+    late_s = args.late_s
+    from selfid_cli.plants.hardware.transport import TransactionFailed
     plan = FaultPlan(drop=args.drop, corrupt=args.corrupt, truncate=args.truncate, late=args.late,
                      late_s=late_s, seed=args.seed)
     servos = [EmulatedServo(i, position=float(900 + 300 * k), contact_at=float(1700 + 300 * k))
@@ -94,7 +100,8 @@ def main() -> None:
     sent: dict[tuple[int, int], tuple[bytes, str | None]] = {}
     faults: dict[str, int] = {}
     taken_checked = taken_late = misread = 0
-    lost: list[str] = []
+    lost: list[str] = []   # steps whose transactions failed
+    other: list[str] = []  # steps stopped for anything else
     with tempfile.TemporaryDirectory() as d, Protocol2Emulator(servos, audit=True, log_packets=False) as emu:
         hw = Path(d) / "hw.yaml"
         hw.write_text(HW_YAML.format(port=emu.port))
@@ -132,13 +139,15 @@ def main() -> None:
                 u = rng.uniform(np.maximum(lo, -2.0), np.minimum(hi, 2.0))
                 try:
                     plant.execute(u)
-                except PlantFault as exc:
+                except TransactionFailed as exc:
                     lost.append(str(exc))
+                except PlantFault as exc:
+                    other.append(str(exc))
                 if step % 100 == 99:
                     check()
                     tx = plant.bus.tx
                     print(f"step {step + 1}: {time.monotonic() - t0:.0f} s, retries {tx.stats['retries']}, "
-                          f"lost {len(lost)}, misread {misread}", flush=True)
+                          f"lost {len(lost)}, other {len(other)}, misread {misread}", flush=True)
             emu.set_faults(FaultPlan())
             emu.wait_until(lambda: False if plant.bus.tx is None else all(
                 (r, i) in sent or any(k == "reply" and (e[0], e[1]) == (r, i) for k, e in emu.log)
@@ -159,7 +168,8 @@ def main() -> None:
           f"({taken_late} of them late but whole); misread: {misread}")
     print(f"retries {stats['retries']}, timeouts {stats['timeouts']}, stale packets discarded {stats['stale']}, "
           f"garbled (bad CRC) {stats['bad_crc']}, bytes drained before sending {stats['drained_bytes']}")
-    print(f"steps lost: {len(lost)}" + (f" (first: {lost[0]})" if lost else ""))
+    print(f"steps lost to a failed read or write: {len(lost)}" + (f" (first: {lost[0]})" if lost else ""))
+    print(f"steps stopped for another reason: {len(other)}" + (f" (first: {other[0]})" if other else ""))
     print(f"torque on after close: {torqued or 'none'}")
 
 

@@ -40,9 +40,10 @@ tracker:
   max_retry_frames: 30
   max_hamming: 0
   min_decision_margin: 20.0
-  quad_decimate: 2.0
+  quad_decimate: 1.0           # 1 and refine_edges off: every corner within 0.5 px on the reference images (docs/hardware.md)
+  refine_edges: false
   threads: 1
   frozen_frames: 3            # identical frames in a row: the camera feed is frozen, the run stops
   min_motion_mm: 0.05         # the tag must move at least this (and 4x the tracker's noise) with the servos ...
   motion_check_units: 20.0    # ... by the time the controls have moved this far (path), or the run stops
-  motion_check_net_units: 8.0 # ... and again whenever the targets get this far from where they were when it last moved
+  motion_check_actions: 4     # ... and later, this many actions in a row that should each have moved it 3.5x that far, or the run stops

@@ -114,18 +114,21 @@ class SyntheticCamera:
     """Frames of tag 0 (30 mm) at 0.3 m whose position follows the emulated servos (a made-up but smooth,
     nonlinear hand: fingers minus thumb moves it sideways, their sum toward the palm).
     ``stuck``: the tag stays where it started whatever the servos do (stuck to the table), the
-    frames as noisy as ever; ``frozen``: the same frame every time (a frozen camera)."""
+    frames as noisy as ever; ``stuck_after``: the same from that many frames on (a tag come loose
+    mid-run); ``disturb``: the frames (numbers from 1) where the tag shows 1.7 mm off (a knock, a
+    glint); ``frozen``: the same frame every time (a frozen camera)."""
 
     description = "synthetic camera"
 
-    def __init__(self, emu: Protocol2Emulator, stuck: bool = False, frozen: bool = False):
+    def __init__(self, emu: Protocol2Emulator, stuck: bool = False, frozen: bool = False,
+                 stuck_after: int | None = None, disturb: tuple[int, ...] = ()):
         self.emu = emu
         self.cam = CameraConfig(width=640, height=480, fx=600.0, fy=600.0, cx=320.0, cy=240.0)  # as in hw_yaml
         self.K = np.array([[self.cam.fx, 0, self.cam.cx], [0, self.cam.fy, self.cam.cy], [0, 0, 1.0]])
         self.visible = True  # a test hides the tag by setting it False
         self.frames = 0
         self.rng = np.random.default_rng(0)
-        self.stuck, self.frozen = stuck, frozen
+        self.stuck, self.frozen, self.stuck_after, self.disturb = stuck, frozen, stuck_after, disturb
         self._first_pose = None
         self._frame = None
 
@@ -143,9 +146,11 @@ class SyntheticCamera:
         if self.frozen and self._frame is not None:
             return self._frame.copy()
         R, t = self.pose()
-        if self.stuck:
+        if self.stuck or (self.stuck_after is not None and self.frames > self.stuck_after):
             self._first_pose = self._first_pose or (R, t)
             R, t = self._first_pose
+        if self.frames in self.disturb:
+            t = t + np.array([0.0017, 0.0, 0.0])
         if not self.visible:
             t = t + np.array([1.0, 0.0, 0.0])  # far out of view
         self._frame = tagrender.render(0, 0.03, self.K, R, t, self.cam.width, self.cam.height,

@@ -244,7 +244,9 @@ def test_tag_centre_within_half_a_pixel_and_pom_within_half_a_mm_at_30_cm():
 
 
 def test_tag_lost_and_ambiguous_tags():
-    R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
+    # turned 0.3 rad: a face-on tag whose edges lie along the pixel grid is the one case where
+    # refine_edges off (the shipped setting) puts the depth 3.8 mm off (docs/hardware.md, "Tracker settings")
+    R, t = tagrender.rotation(0.0, 0.0, 0.3), np.array([0.0, 0.0, 0.3])
     good = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height)
     blank = np.full_like(good, 170)
     # noise-free renders: the same blank frame again and again is no frozen camera here
@@ -351,16 +353,14 @@ def test_hardware_check_reports_servos_tag_and_jog(tmp_path, emu, monkeypatch, c
 STILL = {"frozen": "camera feed frozen: 3 identical frames in a row", "stuck": "the tag does not move with the servos"}
 
 
-def _watch(steps, path_units=20.0, net_units=8.0, floor=0.05):
-    """Feed a MotionWatch (applied, POM) steps from targets 0 and POM 0: the step it stops at, and why."""
-    from selfid_cli.plants.hardware.plant import MotionWatch
-    w = MotionWatch(path_units, net_units)
-    targets, z = np.zeros(2), np.zeros(2)
-    assert w.see(z, targets, floor) is None
+def _watch(steps, path_units=20.0, still_actions=4, floor=0.05):
+    """Feed a MotionWatch (applied, POM) steps from POM 0: the step it stops at, and why."""
+    from selfid_cli.plants.hardware.motion import MotionWatch
+    w = MotionWatch(path_units, still_actions)
+    assert w.see(np.zeros(2), floor) is None
     for i, (a, z) in enumerate(steps):
-        targets = targets + np.asarray(a, dtype=float)
         w.moved(np.asarray(a, dtype=float))
-        problem = w.see(np.asarray(z, dtype=float), targets, floor)
+        problem = w.see(np.asarray(z, dtype=float), floor)
         if problem is not None:
             return i, problem
     return None, None
@@ -374,19 +374,59 @@ def test_the_motion_watch_stops_a_tag_stuck_from_the_start_by_the_path_the_contr
     assert _watch(pairs, path_units=0.0) == (None, None)  # 0: off
 
 
-def test_the_motion_watch_stops_a_tag_that_comes_loose_mid_run_by_the_targets_net_motion():
-    follows = [((1.0, 0.0), [0.3 * (i + 1), 0.0]) for i in range(5)]  # 0.3 mm a unit: the tag moves
-    loose = [((1.0, 0.0), [1.5, 0.004 * (i % 2)]) for i in range(12)]  # stays at 1.5 mm, jittering
-    at, why = _watch(follows + loose)
-    assert at == 5 + 7 and "targets moved 8.0 units from where they were when the tag last moved" in why
-    assert "motion_check_net_units" in why and "come loose" in why
-    assert _watch(follows + loose, net_units=0.0) == (None, None)  # 0: off; the path rule looks no more
-    # dithering after the tag has moved (servo play: reversals that move nothing) is no stop,
-    # however far the controls travel; each time the tag moves the net rule starts again from there
-    dither = [((1.5, 0.0), [1.5, 0.0]), ((-1.5, 0.0), [1.5, 0.01])] * 20
-    assert _watch(follows + dither) == (None, None)
-    creep = [((1.0, 0.0), [1.5 + 0.06 * (i + 1), 0.0]) for i in range(30)]  # moves 0.06 mm a step: enough
-    assert _watch(follows + creep) == (None, None)
+def _follows(n, mm_per_unit=0.3):
+    """n actions of 1 unit that the tag follows, alternating in direction (as exploration does)."""
+    out, z = [], np.zeros(2)
+    for i in range(n):
+        a = np.array([1.0 if i % 2 == 0 else -1.0, 0.5])
+        z = z + mm_per_unit * np.array([a[0], -a[1]])
+        out.append((tuple(a), z.copy()))
+    return out
+
+
+def test_the_motion_watch_stops_a_frozen_tag_within_actions_by_its_own_motion_per_action():
+    # issue 24, item 4: exploration's paired actions keep the targets near where the tag last
+    # moved, so a rule on the targets' net travel fired late; the tag's own motion per action
+    # (0.34 mm a 1.1-unit action here) says each still action should have moved it
+    follows = _follows(8)
+    z = follows[-1][1]
+    frozen = [(a, z + 0.004 * (i % 2)) for i, (a, _) in enumerate(_follows(12))]  # jitter, no motion
+    at, why = _watch(follows + frozen)
+    assert at == 8 + 3 and "the last 4 actions should each have moved it at least" in why  # the 4th still action
+    assert "motion_check_actions" in why and "come loose" in why
+    assert _watch(follows + frozen, still_actions=0) == (None, None)  # 0: off; the path rule looks no more
+    # actions too small to move it visibly (the MPC holding a point) neither count nor clear the count
+    small = [((0.1, 0.0), z)] * 30
+    assert _watch(follows + small) == (None, None)
+    at, _ = _watch(follows + frozen[:2] + small + frozen[2:])
+    assert at == 8 + 2 + 30 + 1
+    # still actions that then move again (servo play at reversals) clear the count
+    play, cur = [], z.copy()
+    for _ in range(10):
+        play += [((-1.0, -0.5), cur + 0.004), ((1.0, 0.5), cur - 0.004)]  # a reversal taken up by the play ...
+        cur = cur + np.array([0.3, 0.0])
+        play.append(((1.0, 0.5), cur))  # ... then the tag moves
+    assert _watch(follows + play) == (None, None)
+    assert _watch(follows + play, still_actions=2)[0] is not None  # (the two still actions are counted)
+
+
+def test_the_noise_floor_is_robust_to_one_disturbed_observation():
+    # issue 24, item 5: a pooled variance put the floor at 2.1 mm after one 1.7 mm outlier
+    from selfid_cli.plants.hardware.motion import NoiseFloor
+    rng = np.random.default_rng(0)
+    pooled, floor = [], NoiseFloor(frames=5, min_mm=0.05)
+    for k in range(40):
+        xy = rng.normal(0.0, 0.02, (5, 2))
+        if k == 10:
+            xy[2] += 1.7  # one frame of one observation knocked 1.7 mm away
+        floor.add(xy)
+        pooled.append(np.var(xy, axis=0, ddof=1).mean())
+    robust, true = floor.floor_mm(), 4 * 0.02 * np.sqrt(2 / 5)  # 0.051 mm
+    assert abs(robust - true) < 0.2 * true
+    assert 4 * np.sqrt(np.mean(pooled[2:])) * np.sqrt(2 / 5) > 5 * true  # as the pooled estimate had it
+    warm = NoiseFloor(frames=5, min_mm=0.0)  # the first observations (the start grasp settling) do not count
+    warm.add(np.array([[0.0, 0.0], [3.0, 3.0]] * 2 + [[0.0, 0.0]]))
+    assert warm.noise_mm() is None and warm.floor_mm() == 0.0
 
 
 @pytest.mark.parametrize("still", ["frozen", "stuck"])
@@ -405,13 +445,45 @@ def test_hardware_check_jog_fails_when_the_tag_does_not_move(tmp_path, emu, monk
 def test_explore_stops_when_the_tag_does_not_move(tmp_path, emu, hw_session, cli, still):
     run, cam = hw_session
     setattr(cam, still, True)
-    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "12", "--config", str(run), "-q")
+    # a tag stuck from the start: the path rule, 20 units of the controls' motion (about 13 actions of
+    # exploration's 1.5 units), as the tag never moved
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", "24", "--config", str(run), "-q")
     assert code == 1, out + err
     status = [x for x in out.splitlines() if x.startswith("status")]
-    expected = STILL["frozen"] if still == "frozen" else "the tag does not move with the servos"
+    expected = STILL["frozen"] if still == "frozen" else "the tag does not move with the servos: the controls moved"
     assert len(status) == 1 and "fault" in status[0] and expected in status[0], out
     from selfid_cli.store.session import Session
-    assert len(Session.open(tmp_path / "s").load_dataset() or ()) < 12  # stopped early, not after all 12
+    assert len(Session.open(tmp_path / "s").load_dataset() or ()) < 20  # stopped early, not after all 24
+    assert _released(emu)
+
+
+def _explore(tmp_path, cli, run, initial):
+    from selfid_cli.store.session import Session
+    code, out, err = cli("explore", "--session", str(tmp_path / "s"), "--initial", str(initial), "--config", str(run), "-q")
+    status = [x for x in out.splitlines() if x.startswith("status")]
+    return code, (status or [out + err])[0], len(Session.open(tmp_path / "s").load_dataset() or ())
+
+
+@pytest.mark.parametrize("disturb", [(), (7,)], ids=["clean", "one-disturbed-frame"])
+def test_explore_stops_within_actions_of_a_tag_that_freezes_mid_run(tmp_path, emu, hw_session, cli, disturb):
+    # issue 24, items 4 and 5: caught within actions of the freeze, also after one observation
+    # was disturbed (a frame of its 4th 1.7 mm off: a pooled noise estimate then put the floor
+    # so high that no action was expected to move the tag past it, and nothing was caught)
+    run, cam = hw_session
+    cam.stuck_after = 2 * 11  # 2 frames an observation: the start's and 10 actions' observations move
+    cam.disturb = disturb
+    code, status, points = _explore(tmp_path, cli, run, 40)
+    assert code == 1 and "fault" in status and "the last 4 actions should each have moved it" in status, status
+    # the 4th still action stops it; actions too small to tell (exploration draws some) may come between
+    assert 10 + 4 <= points + 1 <= 10 + 8, (points, status)
+    assert _released(emu)
+
+
+def test_one_disturbed_observation_does_not_raise_the_motion_floor(tmp_path, emu, hw_session, cli):
+    run, cam = hw_session
+    cam.disturb = (7,)  # one frame of the 4th observation: the tag 1.7 mm off
+    code, status, points = _explore(tmp_path, cli, run, 16)
+    assert code == 0 and "finished" in status and points == 16, status
     assert _released(emu)
 
 

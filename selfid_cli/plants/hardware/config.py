@@ -100,7 +100,10 @@ class TrackerConfig:
     max_retry_frames: int = param(default=30, help="frames to try before 'tag lost' stops the run (at most 10^4)", ge=1, le=10_000)
     max_hamming: int = param(default=0, help="bit errors accepted in a detection", ge=0)
     min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ambiguous and ignored", ge=0)
-    quad_decimate: float = param(default=2.0, help="pupil-apriltags quad_decimate (2: 12 ms on 1024x512, 4: 5 ms)", ge=1)
+    quad_decimate: float = param(default=1.0, help="pupil-apriltags quad_decimate: 1 finds the corners within 0.5 px on the "
+                                 "reference images, 2 is faster and loses precision (docs/hardware.md, 'Tracker settings')", ge=1)
+    refine_edges: bool = param(default=False, help="pupil-apriltags refine_edges (off: the reference detector's setting, the "
+                               "precise one at quad_decimate 1; docs/hardware.md)")
     threads: int = param(default=1, help="detector threads", ge=1)
     frozen_frames: int = param(default=3, help="this many byte-identical frames in a row stop the run, 'camera feed frozen' "
                                "(a live sensor's noise makes every frame differ; 0: never)", ge=0)
@@ -109,10 +112,10 @@ class TrackerConfig:
     motion_check_units: float = param(default=20.0, help="once the controls have moved this far in all from the start of "
                                       "a run (action units, path length) while the tag has not moved by that floor, the run "
                                       "stops: the tag is not moving with the servos (0: never)", ge=0)
-    motion_check_net_units: float = param(default=8.0, help="once the servo targets are this far (action units) from where "
-                                          "they were when the tag last moved by that floor, while it has not moved since, "
-                                          "the run stops, at any time of the run: a tag come loose, an object pinned (0: never)",
-                                          ge=0)
+    motion_check_actions: int = param(default=4, help="after the tag's first motion, this many actions in a row that should "
+                                      "each have moved it by 3.5 times that floor (its measured motion per unit of action x "
+                                      "the action) while it moved less than the floor stop the run, at any time of the run: "
+                                      "a tag come loose, an object pinned (0: never)", ge=0)
 
     def __post_init__(self):
         if self.frozen_frames == 1:

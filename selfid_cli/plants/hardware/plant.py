@@ -17,14 +17,15 @@ logged), so no goal leaves a motor's calibrated travel and no motor moves more t
 line of defence (in current-based position mode the servos' own position limits do not apply).
 After the motion settles the hardware error status is read; any error stops the run.
 
-The tag must move with the servos (``MotionWatch``), the tracker's ``motion_floor_mm`` (4
-standard deviations of its measured noise, at least ``tracker.min_motion_mm``) telling whether
-it has moved: from the first observation of a run until the tag first moves, the controls'
-applied motion is summed, and at ``tracker.motion_check_units`` of it the run stops (the tag is
-stuck to the table or the palm, or the object is not held); and through the whole run the servo
-targets may not get ``tracker.motion_check_net_units`` away from where they were when the tag
-last moved while it has not moved since (a tag come loose, an object pinned or dropped). (A
-frozen camera is caught before, by the tracker: identical frames.)
+The tag must move with the servos (``motion.MotionWatch``), the tracker's ``motion_floor_mm`` (4
+standard deviations of its measured noise, robustly, at least ``tracker.min_motion_mm``) telling
+whether it has moved: from the first observation of a run until the tag first moves, the
+controls' applied motion is summed, and at ``tracker.motion_check_units`` of it the run stops
+(the tag is stuck to the table or the palm, or the object is not held); after that,
+``tracker.motion_check_actions`` actions in a row that should each have moved the tag well past
+the floor (its own measured motion per unit of action) while it did not stop the run (a tag come
+loose, an object pinned or dropped). (A frozen camera is caught before, by the tracker:
+identical frames.)
 
 Torque is released on every exit path: ``close`` (normal end, errors, Ctrl-C through the
 context manager), SIGTERM and SIGHUP (``signals.Terminated``, exit 128 + signal, while the plant is open) and
@@ -47,6 +48,7 @@ from selfid_cli.core.plant import GraspWeak, Observation, PlantBase, PlantFault,
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import FrameSource, open_source
 from selfid_cli.plants.hardware.config import HardwareConfig, MotorConfig
+from selfid_cli.plants.hardware.motion import MotionWatch
 from selfid_cli.plants.hardware.tracker import TagTracker
 from selfid_cli.runs import signals
 
@@ -59,63 +61,6 @@ def _release_all() -> None:
 
 
 atexit.register(_release_all)
-
-
-class MotionWatch:
-    """Does the tag move with the servos? Two rules, on each observation (the POM, mm, image
-    plane; the servo targets after the step, action units; the tracker's floor, mm):
-
-    * until the tag is first seen ``floor`` away from where the run began, the controls' applied
-      motion is summed (path length); at ``path_units`` of it the run stops;
-    * all along, the targets may not get ``net_units`` (Euclidean) from where they were when the
-      tag last moved by ``floor``, while it has not moved by ``floor`` since.
-
-    Either threshold 0 turns its rule off. The defaults are twice the longest such stretches in
-    simulated hardware-profile runs, where the tag is fixed to the object (benchmarks/
-    motion_check.py, docs/hardware.md): servo play and friction let a few exploratory actions
-    and their reversals pass without the object moving."""
-
-    def __init__(self, path_units: float, net_units: float):
-        self.path_units, self.net_units = path_units, net_units
-        self._z: np.ndarray | None = None        # where the tag last moved to (or the run began)
-        self._targets: np.ndarray | None = None  # the targets then
-        self._path = 0.0                         # applied motion since the run began, until the first motion
-        self._first = True                       # the tag has not moved yet
-        self._far = 0.0                          # the farthest the tag has been from self._z since, mm
-        # the last observation's stretches, action units (None: the tag had just moved), for
-        # measuring the rules' margins (benchmarks/motion_check.py)
-        self.path: float | None = None
-        self.net: float | None = None
-
-    def moved(self, applied: np.ndarray) -> None:
-        if self._first:
-            self._path += float(np.linalg.norm(applied))
-
-    def see(self, z: np.ndarray, targets: np.ndarray, floor: float) -> str | None:
-        """None, or why the run stops."""
-        self.path = self.net = None
-        if self._z is None or self._targets is None:
-            self._z, self._targets = np.array(z, dtype=float), np.array(targets, dtype=float)
-            return None
-        away = float(np.linalg.norm(np.asarray(z) - self._z))
-        if away >= floor:
-            self._z, self._targets, self._first = np.array(z, dtype=float), np.array(targets, dtype=float), False
-            self._far = 0.0
-            return None
-        self._far = max(self._far, away)
-        net = self.net = float(np.linalg.norm(np.asarray(targets) - self._targets))
-        self.path = self._path if self._first else None
-        if self.net_units and net >= self.net_units:
-            return (f"the tag does not move with the servos: the targets moved {net:.1f} units from where they were "
-                    f"when the tag last moved, and the tag stayed within {self._far:.3f} mm of where it was, less than "
-                    f"the tracker's noise allows ({floor:.3f} mm; tracker.min_motion_mm, motion_check_net_units) -- "
-                    "has the tag come loose from the object? is the object still held, or pinned?")
-        if self._first and self.path_units and self._path >= self.path_units:
-            return (f"the tag does not move with the servos: the controls moved {self._path:.1f} units and the tag "
-                    f"stayed within {self._far:.3f} mm of where it was, less than the tracker's noise allows "
-                    f"({floor:.3f} mm; tracker.min_motion_mm, motion_check_units) -- is the tag stuck to the table "
-                    "or the palm rather than the object? is the object held?")
-        return None
 
 
 class HardwarePlant(PlantBase):
@@ -138,7 +83,7 @@ class HardwarePlant(PlantBase):
         self._targets = np.zeros(self.control_dim)
         self._last_state: dict = {}
         self._update_bounds()
-        self._motion = MotionWatch(cfg.tracker.motion_check_units, cfg.tracker.motion_check_net_units)
+        self._motion = MotionWatch(cfg.tracker.motion_check_units, cfg.tracker.motion_check_actions)
         try:
             self._guard.enter_context(signals.guard())  # stop signals by a flag while the plant is open
             self.bus.open()
@@ -299,7 +244,7 @@ class HardwarePlant(PlantBase):
 
     def _watch_motion(self, z: np.ndarray) -> None:
         """Stop a run whose tag does not move with the servos (``MotionWatch``)."""
-        problem = self._motion.see(z[:2], self._targets, self.tracker.motion_floor_mm())
+        problem = self._motion.see(z[:2], self.tracker.motion_floor_mm())
         if problem is not None:
             raise PlantFault(problem)
 

@@ -7,8 +7,9 @@ decision margin >= min) does not count; after ``max_retry_frames`` such frames t
 with "tag lost" -- a control is never executed without a fresh observation. ``frozen_frames``
 byte-identical frames in a row stop it with "camera feed frozen": a live camera's sensor noise
 makes every frame differ, so a repeated frame is a stalled driver or a dead feed, whose POM
-would never move. The frames of each observation also give the tracker's noise (their spread),
-from which ``motion_floor_mm`` says how far the tag must move to have moved at all.
+would never move. The frames of each observation also give the tracker's noise (their spread
+about their mean, robustly: ``motion.NoiseFloor``), from which ``motion_floor_mm`` says how far
+the tag must move to have moved at all.
 
 One detector per process and settings (pupil-apriltags can crash at exit when several are
 destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
@@ -20,7 +21,6 @@ are kept off the command's output around each observation and detection (quiet.p
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 from typing import Protocol, runtime_checkable
 
@@ -29,6 +29,7 @@ import numpy as np
 from selfid_cli.core.plant import PlantFault
 from selfid_cli.plants.hardware.camera import FrameSource
 from selfid_cli.plants.hardware.config import CameraConfig, TrackerConfig
+from selfid_cli.plants.hardware.motion import NoiseFloor
 from selfid_cli.plants.hardware.quiet import c_output_silenced
 
 _DETECTORS: dict = {}
@@ -37,7 +38,7 @@ _CREATING = threading.Lock()
 
 
 def _key(cfg: TrackerConfig) -> tuple:
-    return (cfg.family, cfg.threads, cfg.quad_decimate)
+    return (cfg.family, cfg.threads, cfg.quad_decimate, cfg.refine_edges)
 
 
 def detector(cfg: TrackerConfig):
@@ -56,7 +57,8 @@ def _create(cfg: TrackerConfig):
     except ImportError:  # pragma: no cover - a dependency
         from selfid_cli.errors import UserError
         raise UserError("the tag tracker needs pupil-apriltags: pip install pupil-apriltags") from None
-    return Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate, refine_edges=1)
+    return Detector(families=cfg.family, nthreads=cfg.threads, quad_decimate=cfg.quad_decimate,
+                    refine_edges=int(cfg.refine_edges))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,7 +97,7 @@ class TagTracker:
         self._turn = _TURNS[_key(cfg)]
         self._last: tuple[np.ndarray, tuple[int, int] | None] | None = None  # the frame read before
         self._repeats = 0  # frames in a row equal to it
-        self._variance = (0.0, 0)  # sum of the observations' frame-to-frame variances (image plane), count
+        self._floor = NoiseFloor(cfg.frames_per_observation, cfg.min_motion_mm)
 
     def frame(self) -> tuple[np.ndarray, tuple[int, int] | None]:
         """The next frame from the source (a region and its origin, or a full frame and None),
@@ -118,20 +120,14 @@ class TagTracker:
         return frame, origin
 
     def noise_mm(self) -> float | None:
-        """The tracker's noise: the standard deviation of one frame's POM about its observation's
-        mean, in the image plane (one axis, mm), pooled over the observations so far (None: no
-        observation of two frames yet)."""
-        total, n = self._variance
-        return math.sqrt(total / n) if n else None
+        """The tracker's noise: one frame's POM about its observation's mean, image plane, one
+        axis, mm (``NoiseFloor``: median/MAD, the first observations excluded; None: none yet)."""
+        return self._floor.noise_mm()
 
     def motion_floor_mm(self) -> float:
         """The least distance between two observations that is not the tracker's noise: 4
-        standard deviations of their difference (a still tag exceeds it once in 3,000 pairs), and
-        at least ``min_motion_mm``."""
-        noise = self.noise_mm()
-        if noise is None:
-            return self.cfg.min_motion_mm
-        return max(self.cfg.min_motion_mm, 4.0 * noise * math.sqrt(2.0 / self.cfg.frames_per_observation))
+        standard deviations of their difference, and at least ``min_motion_mm``."""
+        return self._floor.floor_mm()
 
     def sight(self, frame: np.ndarray, origin: tuple[int, int] | None = None) -> TagSighting | None:
         """The POM tag in one frame, or None if it is absent or ambiguous.
@@ -181,7 +177,5 @@ class TagTracker:
                 s = self.sight(*self.frame())
                 if s is not None:
                     got.append(s.position_mm)
-        if len(got) >= 2:
-            total, n = self._variance
-            self._variance = (total + float(np.var(np.asarray(got)[:, :2], axis=0, ddof=1).mean()), n + 1)
+        self._floor.add(np.asarray(got)[:, :2])
         return np.mean(got, axis=0)
