@@ -51,8 +51,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
 
     class FreezingCamera(hwfakes.SyntheticCamera):
-        """The synthetic camera, the tag frozen (held where it was, the frames as noisy) after
-        observation ``after`` (0: the start's)."""
+        """The synthetic camera, the tag frozen after action ``after``: held where that action
+        left it (the frames as noisy), from the observation after it on (the start's is the 1st)."""
 
         def __init__(self, emu, after: int | None):
             super().__init__(emu)
@@ -60,7 +60,7 @@ def main() -> None:
 
         def fresh(self) -> None:
             self.observations += 1
-            if self.after is not None and self.observations > self.after + 1 and self._first_pose is None:
+            if self.after is not None and self.observations > self.after and self._first_pose is None:
                 self._first_pose = self.pose()
                 self.stuck = True
 

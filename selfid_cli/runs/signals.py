@@ -59,9 +59,36 @@ class _State:
         self.heard: int | None = None   # the first signal under the current mode, noted or not
         self.hard = False               # 'note, then raise': the second signal came (a hard stop)
         self.listeners: list[Callable[[int], None]] = []
+        # the order the signals arrived in: Python runs the handlers of signals that arrived while
+        # the main thread was busy in C in signal-number order (SIGHUP before SIGTERM), so the C
+        # handler's wakeup bytes (``signal.set_wakeup_fd``, written as each signal arrives) tell
+        # which came first
+        self.wakeup: tuple[int, int] | None = None  # (read end, write end)
+        self.previous_wakeup = -1
+        self.arrived: list[int] = []    # signals in arrival order, not yet handled
 
 
 _S = _State()
+
+
+def _arrivals() -> None:
+    """Take the wakeup bytes written since the last handler (in arrival order)."""
+    if _S.wakeup is None:
+        return
+    try:
+        data = os.read(_S.wakeup[0], 512)
+    except (BlockingIOError, OSError):
+        return
+    _S.arrived.extend(b for b in data if b in STOP_SIGNALS)
+
+
+def _earliest(signum: int) -> int:
+    """The signal that arrived first among those not handled yet (``signum`` is being handled)."""
+    _arrivals()
+    first = _S.arrived[0] if _S.arrived else signum
+    if signum in _S.arrived:
+        _S.arrived.remove(signum)
+    return first
 
 
 def name(signum: int) -> str:
@@ -90,6 +117,7 @@ def signum_of(exc: BaseException) -> int | None:
 
 def _handler(signum: int, frame: Any) -> None:
     _S.count += 1
+    signum = _earliest(signum)  # the first to arrive is the one that counts, whichever handler runs first
     if _S.heard is None:
         _S.heard = signum
     for listener in list(_S.listeners):
@@ -126,6 +154,7 @@ def _enter(exiting: bool) -> bool:
         set_mode("raise")  # a fresh start: no signal yet
         _S.exiting = exiting
         _S.previous = {sig: signal.signal(sig, _handler) for sig in STOP_SIGNALS}
+        _wakeup_on()
     _S.depth += 1
     return True
 
@@ -149,6 +178,31 @@ def guard(exiting: bool = False) -> Iterator[None]:
                 # interrupt the exit (a traceback from the interpreter's shutdown)
                 signal.signal(sig, signal.SIG_IGN if stopped else prev)
             _S.previous = {}
+            _wakeup_off()
+
+
+def _wakeup_on() -> None:
+    if _S.wakeup is not None:
+        return
+    r, w = os.pipe()
+    os.set_blocking(r, False)
+    os.set_blocking(w, False)
+    try:
+        _S.previous_wakeup = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    except (ValueError, OSError):  # not the main thread, or not allowed: the number order, as before
+        os.close(r)
+        os.close(w)
+        return
+    _S.wakeup, _S.arrived = (r, w), []
+
+
+def _wakeup_off() -> None:
+    if _S.wakeup is None:
+        return
+    signal.set_wakeup_fd(_S.previous_wakeup)
+    for fd in _S.wakeup:
+        os.close(fd)
+    _S.wakeup, _S.arrived = None, []
 
 
 def _late(signum: int, frame: Any) -> None:

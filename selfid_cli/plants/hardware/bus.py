@@ -24,7 +24,7 @@ from selfid_cli.plants.hardware.control_tables import (
     Torque,
     decode_bits,
 )
-from selfid_cli.plants.hardware.portlock import PortLock, exclusive, other_holders
+from selfid_cli.plants.hardware.portlock import PortBusy, PortLock, exclusive, open_failure, other_holders
 from selfid_cli.plants.hardware.transport import Transport
 
 
@@ -61,16 +61,16 @@ class DynamixelBus:
         self.lock = PortLock(self.cfg.port)
         self.lock.acquire()  # one selfid per port: a second one is refused, naming the first
         self.port = sdk.PortHandler(self.cfg.port)
+        reason = ""
         try:
             opened = self.port.openPort()
-        except Exception as exc:  # pyserial raises on a missing device
-            opened = False
-            reason = str(exc)
-        else:
-            reason = ""
+        except Exception as exc:  # pyserial raises on a missing device, a busy one, no permission
+            opened, reason = False, open_failure(self.cfg.port, exc)
         if not opened:
             self.port = None
             self.lock.release()
+            if reason.startswith("the servo port"):  # held by another program
+                raise PortBusy(reason)
             raise HardwareSetupError(f"cannot open the servo port {self.cfg.port}{': ' + reason if reason else ''} "
                                      "(is the U2D2 plugged in? is servos.port right?)")
         if not self.port.setBaudRate(self.cfg.baud):
@@ -135,9 +135,12 @@ class DynamixelBus:
                 "(wrong baud rate or protocol, no power, or a loose cable?"
                 + "".join(f"; the port is also open in {h}" for h in other_holders(self.cfg.port)) + ")")
         if missing:
-            if missing[0] in self.garbled:
-                raise HardwareSetupError(f"servo id {missing[0]} answered garbled on {self.cfg.port}: two servos with "
-                                         "the same id? (connect them one at a time and give each its own id)")
+            twins, absent = [i for i in missing if i in self.garbled], [i for i in missing if i not in self.garbled]
+            if twins:  # two servos answering at once: the one meant for a missing id has the other's
+                raise HardwareSetupError(f"servo id {twins[0]} answered garbled on {self.cfg.port}: two servos with the same id "
+                                         + (f"(and id {absent[0]} did not answer: is that servo the second one with id "
+                                            f"{twins[0]}?) " if absent else "") + "-- connect them one at a time and "
+                                         "give each its own id (Dynamixel Wizard)")
             raise HardwareSetupError(f"servo id {missing[0]} did not answer on {self.cfg.port} "
                                      f"(found ids {sorted(found)}; check servos.motors ids and the daisy chain)")
         for i, model in found.items():
@@ -173,15 +176,13 @@ class DynamixelBus:
             error, data = self.tx.read(dxl_id, addr, size, f"read {name}")
             self._result(f"read {name}", dxl_id, sdk.COMM_SUCCESS, error)
             value = int.from_bytes(data, "little")
-            if signed and value >= 1 << (8 * size - 1):
-                value -= 1 << (8 * size)
-            return value
-        fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
-        for attempt in range(self.READ_ATTEMPTS):
-            value, comm, error = fn(self.port, dxl_id, addr)
-            if comm == sdk.COMM_SUCCESS or attempt == self.READ_ATTEMPTS - 1:
-                break
-        self._result(f"read {name}", dxl_id, comm, error)
+        else:
+            fn = {1: self.ph.read1ByteTxRx, 2: self.ph.read2ByteTxRx, 4: self.ph.read4ByteTxRx}[size]
+            for attempt in range(self.READ_ATTEMPTS):
+                value, comm, error = fn(self.port, dxl_id, addr)
+                if comm == sdk.COMM_SUCCESS or attempt == self.READ_ATTEMPTS - 1:
+                    break
+            self._result(f"read {name}", dxl_id, comm, error)
         if signed and value >= 1 << (8 * size - 1):
             value -= 1 << (8 * size)
         return value

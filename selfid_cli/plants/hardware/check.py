@@ -13,6 +13,7 @@ from selfid_cli.errors import UserError
 from selfid_cli.plants.hardware.bus import DynamixelBus
 from selfid_cli.plants.hardware.camera import open_source
 from selfid_cli.plants.hardware.config import load_hardware_config
+from selfid_cli.plants.hardware.control_tables import Torque
 
 
 def _servos(cfg, console) -> bool:
@@ -31,9 +32,19 @@ def _servos(cfg, console) -> bool:
             console.print(f"  [red]problem[/red]: no servo answered at {sc.baud} baud (wrong baud rate or protocol, "
                           "no power, or a loose cable?)")
             return False
+        on = [i for i in found if bus.read(i, "torque_enable") == Torque.ON]
+        if on:  # nothing selfid runs leaves torque on: a command killed outright (SIGKILL), a crash, a power loss
+            console.print(f"  [yellow]torque was on[/yellow] in servo{'s' if len(on) > 1 else ''} "
+                          f"{', '.join(map(str, on))} when the check connected: left on by a command that could not "
+                          "release it (killed with SIGKILL?); this check releases it at its end")
+        twins = [i for i in missing if i in bus.garbled]
         for m in sc.motors:
             if m.id in missing:
-                console.print(f"  [red]problem[/red]: servo id {m.id} ({m.role}) did not answer")
+                why = ("answered garbled: two servos with the same id? (connect them one at a time and give each its "
+                       "own id)") if m.id in bus.garbled else "did not answer" + (
+                       f" (servo id {twins[0]} answered garbled: is this one the second servo with id {twins[0]}?)"
+                       if twins else "")
+                console.print(f"  [red]problem[/red]: servo id {m.id} ({m.role}) {why}")
                 ok = False
                 continue
             model = found[m.id]
@@ -63,8 +74,12 @@ def _servos(cfg, console) -> bool:
         console.print(f"  [red]problem[/red]: {exc}")
         ok = False
     finally:
-        bus.torque_off()
+        failures = bus.torque_off()
         bus.close_port()
+        if failures:
+            from selfid_cli.plants.hardware.plant import torque_warning
+            console.print(f"  [red]problem[/red]: {torque_warning(failures).removeprefix('selfid: warning: ')}")
+            ok = False
     return ok
 
 

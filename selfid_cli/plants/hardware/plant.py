@@ -63,6 +63,13 @@ def _release_all() -> None:
 atexit.register(_release_all)
 
 
+def torque_warning(failures: list[str]) -> str:
+    """The line for servos whose torque-off was not confirmed: they may still be holding."""
+    return ("selfid: warning: torque release not confirmed: " + "; ".join(failures) + " -- that servo may still be "
+            "torqued and holding its position: switch the hand's 12 V supply off before touching it, then check the "
+            "servo's cable and connector")
+
+
 class HardwarePlant(PlantBase):
 
     def __init__(self, cfg: HardwareConfig, bus: DynamixelBus | None = None, source: FrameSource | None = None):
@@ -309,7 +316,7 @@ class HardwarePlant(PlantBase):
             with signals.critical():
                 failures = self.bus.torque_off()
                 if failures:  # reported, never raised: closing must go on
-                    print("selfid: warning: torque release failed: " + "; ".join(failures), file=sys.stderr)
+                    print(torque_warning(failures), file=sys.stderr)
                 released = not failures or self.bus.port is None
                 self._closed = True
                 try:

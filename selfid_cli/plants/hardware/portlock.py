@@ -83,3 +83,20 @@ def other_holders(device: str) -> list[str]:
         except OSError:
             continue
     return out
+
+
+def open_failure(port: str, exc: Exception) -> str:
+    """What went wrong opening the port, in one line (pyserial's text names errno and path twice)."""
+    import errno
+    code = getattr(exc, "errno", None)
+    if code == errno.EBUSY:
+        holders = other_holders(port)
+        return (f"the servo port {port} is held by another program"
+                + (f" ({', '.join(holders)})" if holders else "")
+                + ", which opened it for itself alone: close that program first (Dynamixel Wizard, a serial "
+                  "terminal, a ROS driver?)")
+    if code in (errno.EACCES, errno.EPERM):
+        return "no permission (add yourself to the dialout group, then log in again)"
+    if code == errno.ENOENT:
+        return "no such device"
+    return str(exc)
