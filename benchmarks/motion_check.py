@@ -137,12 +137,13 @@ def main() -> None:
     print("margins: median / p99 / max over runs; frozen tag: runs stopped, actions after the freeze (median / max)")
     print("false stops: the object itself moved during the still actions; pinned: it did not (the stop was right),")
     print("  with how many of those runs finished as logged")
-    print(f"{'variant':9s} {'runs':>5s} {'false stops':>11s} {'pinned (fin.)':>13s}  {'path margin':>19s}  "
+    print(f"{'variant':9s} {'runs':>5s} {'false (fin.)':>11s} {'pinned (fin.)':>13s}  {'path margin':>19s}  "
           f"{'still margin':>19s}  {'frozen in explore':>22s}  {'frozen in trace':>22s}")
     for variant, r in sorted(rows.items()):
         n = len(r["path"])
         pinned = f"{len(r['pinned'])} ({sum(s == 'finished' for s in r['pinned'])})"
-        print(f"{variant:9s} {n:5d} {len(r['stop']):11d} {pinned:>13s}  {stats(r['path']):>19s}  "
+        false = f"{len(r['stop'])} ({sum(s == 'finished' for s in r['stop'])})"
+        print(f"{variant:9s} {n:5d} {false:>11s} {pinned:>13s}  {stats(r['path']):>19s}  "
               f"{stats(r['streak']):>19s}  {caught(r['explore'], len(r['explore'])):>22s}  "
               f"{caught(r['trace'], len(r['trace'])):>22s}")
 

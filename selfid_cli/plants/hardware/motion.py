@@ -70,6 +70,8 @@ class MotionWatch:
     MIN_GAIN_STEPS = 3  # ... once there are this many
     MIN_ACTION = 0.5   # units: smaller actions do not enter the gain (play and deadband dominate)
 
+    FOLLOW = 0.25  # a step moved the tag if by the floor and by this share of what its action should have produced
+
     def __init__(self, path_units: float, still_actions: int, should_move: float = 3.5):
         self.path_units, self.still_actions, self.should_move = path_units, still_actions, should_move
         self._start: np.ndarray | None = None  # where the run began
@@ -107,7 +109,10 @@ class MotionWatch:
             return None
         step = float(np.linalg.norm(z - self._prev))
         self._prev = z.copy()
-        if step >= floor:
+        gain = self.gain()
+        # (a jitter past the floor is no motion when the action should have moved it much further: a
+        # detector whose corners snap between pixel positions makes a still tag jump by a fraction of one)
+        if step >= floor and (gain is None or step >= self.FOLLOW * gain * a):
             if a >= self.MIN_ACTION:
                 self._gains.append(step / a)
             self._still, self.streak = [], 0
@@ -124,7 +129,6 @@ class MotionWatch:
                         "(motion_check_units) -- is the tag stuck to the table or the palm rather than the object? "
                         "is the object held?")
             return None
-        gain = self.gain()
         if gain is None or gain * a < self.should_move * floor:
             return None  # too small an action to tell
         if not self._still:
