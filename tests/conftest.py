@@ -11,7 +11,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # The slow tests (`pytest -m "not slow"` leaves them out; the README's test command and CI run
 # every test): whole modules that drive subprocesses, signals, the emulated hand, sweeps, the
 # live view or a wheel build, and single tests that run whole commands for seconds.
-SLOW_MODULES = {"test_hardware", "test_hardware_faults", "test_hardware_quiet", "test_durability", "test_durable_order",
+SLOW_MODULES = {"test_hardware", "test_hardware_faults", "test_hardware_quiet", "test_hardware_bus", "test_hardware_messages", "test_durability", "test_durable_order",
                 "test_sweep_stop", "test_sweep_report", "test_live", "test_wheel", "test_api_docs",
                 "test_report_settings", "test_sweep_order", "test_sweep_engines", "test_startup"}
 SLOW_TESTS = ("test_the_fit_equals_scikit_learns_bit_for_bit", "test_a_backend_of_another_package_is_found",

@@ -110,7 +110,7 @@ def test_after_a_sigkill_the_next_check_says_torque_was_on(tmp_path, emu, cli):
 
 MIXED = textwrap.dedent("""
     import hashlib, sys, threading, time
-    from selfid_cli import signals
+    from selfid_cli.runs import signals
     sys.setswitchinterval(100.0)  # the main thread gives the interpreter up only where it blocks or calls C
 
     def busy():  # says "busy" once the main thread is inside the C call (it runs only while main has let go)
