@@ -40,8 +40,8 @@ tracker:
   max_retry_frames: 30
   max_hamming: 0
   min_decision_margin: 20.0
-  quad_decimate: 1.0           # 1 and refine_edges off: every corner within 0.5 px on the reference images (docs/hardware.md)
-  refine_edges: false
+  quad_decimate: 1.0           # 2 loses small tags and corner precision on the reference images (docs/hardware.md)
+  refine_edges: true
   threads: 1
   frozen_frames: 3            # identical frames in a row: the camera feed is frozen, the run stops
   min_motion_mm: 0.05         # the tag must move at least this (and 4x the tracker's noise) with the servos ...

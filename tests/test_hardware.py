@@ -244,9 +244,7 @@ def test_tag_centre_within_half_a_pixel_and_pom_within_half_a_mm_at_30_cm():
 
 
 def test_tag_lost_and_ambiguous_tags():
-    # turned 0.3 rad: a face-on tag whose edges lie along the pixel grid is the one case where
-    # refine_edges off (the shipped setting) puts the depth 3.8 mm off (docs/hardware.md, "Tracker settings")
-    R, t = tagrender.rotation(0.0, 0.0, 0.3), np.array([0.0, 0.0, 0.3])
+    R, t = tagrender.rotation(), np.array([0.0, 0.0, 0.3])
     good = tagrender.render(5, 0.03, K, R, t, CAM.width, CAM.height)
     blank = np.full_like(good, 170)
     # noise-free renders: the same blank frame again and again is no frozen camera here

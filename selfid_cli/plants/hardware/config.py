@@ -100,10 +100,10 @@ class TrackerConfig:
     max_retry_frames: int = param(default=30, help="frames to try before 'tag lost' stops the run (at most 10^4)", ge=1, le=10_000)
     max_hamming: int = param(default=0, help="bit errors accepted in a detection", ge=0)
     min_decision_margin: float = param(default=20.0, help="detections with a lower decision margin are ambiguous and ignored", ge=0)
-    quad_decimate: float = param(default=1.0, help="pupil-apriltags quad_decimate: 1 finds the corners within 0.5 px on the "
-                                 "reference images, 2 is faster and loses precision (docs/hardware.md, 'Tracker settings')", ge=1)
-    refine_edges: bool = param(default=False, help="pupil-apriltags refine_edges (off: the reference detector's setting, the "
-                               "precise one at quad_decimate 1; docs/hardware.md)")
+    quad_decimate: float = param(default=1.0, help="pupil-apriltags quad_decimate: 2 loses the small tags and the corners' "
+                                 "precision on the reference images (docs/hardware.md, 'Tracker settings'); faster", ge=1)
+    refine_edges: bool = param(default=True, help="pupil-apriltags refine_edges: on, the more precise on known poses, and a "
+                               "still tag's detections do not snap between positions (docs/hardware.md)")
     threads: int = param(default=1, help="detector threads", ge=1)
     frozen_frames: int = param(default=3, help="this many byte-identical frames in a row stop the run, 'camera feed frozen' "
                                "(a live sensor's noise makes every frame differ; 0: never)", ge=0)

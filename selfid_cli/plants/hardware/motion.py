@@ -110,8 +110,7 @@ class MotionWatch:
         step = float(np.linalg.norm(z - self._prev))
         self._prev = z.copy()
         gain = self.gain()
-        # (a jitter past the floor is no motion when the action should have moved it much further: a
-        # detector whose corners snap between pixel positions makes a still tag jump by a fraction of one)
+        # (a jitter past the floor is no motion when the action should have moved it much further)
         if step >= floor and (gain is None or step >= self.FOLLOW * gain * a):
             if a >= self.MIN_ACTION:
                 self._gains.append(step / a)

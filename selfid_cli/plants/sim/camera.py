@@ -70,8 +70,7 @@ class SimCamera:
         self.tracker = TagTracker(
             TrackerConfig(tag_id=tag_id, tag_size_mm=eff.tag_size_mm, frames_per_observation=eff.frames_per_observation,
                           max_retry_frames=eff.max_retry_frames, min_decision_margin=eff.min_decision_margin,
-                          quad_decimate=eff.quad_decimate, frozen_frames=0,  # noise-free renders repeat
-                          refine_edges=True),  # as the profile's runs were measured (docs/hardware.md, 'Tracker settings')
+                          quad_decimate=eff.quad_decimate, frozen_frames=0),  # noise-free renders repeat
             self.cam, _RegionFrames(self))
         self._clean: np.ndarray | None = None
         self._origin = (0, 0)
