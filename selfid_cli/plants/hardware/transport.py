@@ -19,12 +19,12 @@ by the next request, after which every read of that servo returns the previous r
   due from the servo (its answer proves that the older ones are in or lost);
 * reads what has arrived before it looks at the deadline: a host stalled past the timeout while
   the reply was waiting still takes it;
-* drains the input after a failed transaction as well;
+* drains the input after a failed try as well;
 * backs off a little before each retry (``BACKOFF_S`` times the attempt) and spends one retry of
   the step's budget (``budget``: None outside a step), so a bad line costs a step at most.
 
-Write acknowledgements carry no parameters, so a late one can only ever be taken for another
-acknowledgement of the same servo (never for a value); settings that matter are read back.
+Write acknowledgements carry no parameters: a late one may be taken by a retry of the same
+write only (it acknowledges the same bytes); settings that matter are read back.
 Timeouts are the SDK's (``PortHandler.setPacketTimeout``: LATENCY_TIMER x 2 + the bytes' time).
 """
 
