@@ -91,10 +91,12 @@ def test_broadcast_writes_reach_every_servo_and_duplicate_ids_garble(emu):
 
 # -- signal storms (issue 12, item 1) -------------------------------------------------------------
 def _run_config(tmp_path, emu, **frames):
-    """A run configuration on the emulated servos, the camera a folder of tag frames."""
+    """A run configuration on the emulated servos, the camera a folder of tag frames (which do not
+    follow the servos: the tag-motion checks are off)."""
     source = hwfakes.tag_frames(tmp_path / "frames", **frames)
     hw = tmp_path / "hw.yaml"
-    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {source}"))
+    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {source}")
+                  + "  motion_check_units: 0\n  motion_check_actions: 0\n")
     run = tmp_path / "run.yaml"
     run.write_text(f"backend: hardware\nhardware: {hw}\n")
     return run

@@ -91,7 +91,8 @@ def test_a_port_another_program_holds_is_one_clear_line(hwcfg, emu):
 def test_after_a_sigkill_the_next_check_says_torque_was_on(tmp_path, emu, cli):
     source = hwfakes.tag_frames(tmp_path / "frames", count=100)
     hw = tmp_path / "hw.yaml"
-    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {source}"))
+    hw.write_text(hwfakes.hw_yaml(emu.port).replace("source: unused", f"source: {source}")
+                  + "  motion_check_units: 0\n  motion_check_actions: 0\n")  # frames that do not follow the servos
     run = tmp_path / "run.yaml"
     run.write_text(f"backend: hardware\nhardware: {hw}\n")
     proc = hwfakes.selfid_process("explore", "--session", tmp_path / "s", "--initial", "40", "--config", run, "-q")
