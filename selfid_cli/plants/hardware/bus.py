@@ -24,7 +24,7 @@ from selfid_cli.plants.hardware.control_tables import (
     Torque,
     decode_bits,
 )
-from selfid_cli.plants.hardware.portlock import PortBusy, PortLock, exclusive, open_failure, other_holders
+from selfid_cli.plants.hardware.portlock import PortBusy, PortLock, exclusive, open_failure
 from selfid_cli.plants.hardware.transport import Transport
 
 
@@ -127,33 +127,10 @@ class DynamixelBus:
         return found, missing
 
     def check(self) -> None:
-        """Ping all, check the model numbers; raise HardwareSetupError on the first problem."""
-        found, missing = self.ping()
-        if not found:
-            raise HardwareSetupError(
-                f"no servo answered on {self.cfg.port} at {self.cfg.baud} baud with Protocol {self.cfg.protocol} "
-                "(wrong baud rate or protocol, no power, or a loose cable?"
-                + "".join(f"; the port is also open in {h}" for h in other_holders(self.cfg.port)) + ")")
-        if missing:
-            twins, absent = [i for i in missing if i in self.garbled], [i for i in missing if i not in self.garbled]
-            if twins:  # two servos answering at once: the one meant for a missing id has the other's
-                raise HardwareSetupError(f"servo id {twins[0]} answered garbled on {self.cfg.port}: two servos with the same id "
-                                         + (f"(and id {absent[0]} did not answer: is that servo the second one with id "
-                                            f"{twins[0]}?) " if absent else "") + "-- connect them one at a time and "
-                                         "give each its own id (Dynamixel Wizard)")
-            raise HardwareSetupError(f"servo id {missing[0]} did not answer on {self.cfg.port} "
-                                     f"(found ids {sorted(found)}; check servos.motors ids and the daisy chain)")
-        for i, model in found.items():
-            if model not in self.table.model_numbers:
-                raise HardwareSetupError(f"servo id {i} is model number {model}, not a {self.table.name} "
-                                         f"({', '.join(f'{n}={m}' for n, m in self.table.model_numbers.items())}); "
-                                         "check servos.model")
-        if self.table.protocol == 2.0:
-            for i in self.ids:
-                latched = decode_bits(self.read(i, "hardware_error_status"), HARDWARE_ERROR_BITS)
-                if latched:
-                    raise HardwareSetupError(f"servo id {i} reports {', '.join(latched)} (latched from before; the servo "
-                                             "refuses torque until it is rebooted or power-cycled)")
+        """Ping all, check the model numbers and latched errors; raise HardwareSetupError on the
+        first problem (plants/hardware/setupcheck.py)."""
+        from selfid_cli.plants.hardware.setupcheck import check_servos
+        check_servos(self)
 
     # -- register access ----------------------------------------------------------------------
     def write(self, dxl_id: int, name: str, value: int) -> None:
