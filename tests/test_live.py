@@ -1,8 +1,9 @@
 """The live view (--live): the stream carries exactly what the log gets, and never changes the run.
 
-The WebSocket tests use a real client (the websockets package) against the Foxglove SDK's
-server on 127.0.0.1, port 0 (a free one), and the toy backend. Nothing is timed: each step
-waits for an event (the client's advertisements, the server's subscriptions, the last message).
+The WebSocket tests use a real client (the websockets package) offering each of the protocol's
+two names, against the server on 127.0.0.1, port 0 (a free one), and the toy backend. Nothing
+is timed: each step waits for an event (the client's advertisements, the server's
+subscriptions, the last message, a line the command prints).
 """
 
 import importlib.util
@@ -81,18 +82,21 @@ class Client(threading.Thread):
     messages (topic, log time, bytes) until one satisfies ``until(topic, message)`` (default: the
     run's summary); then it disconnects."""
 
-    def __init__(self, url, until=lambda topic, message: topic == "/summary"):
+    def __init__(self, url, until=lambda topic, message: topic == "/summary", subprotocol="foxglove.sdk.v1"):
         super().__init__(daemon=True)
-        self.url, self.until = url, until
+        self.url, self.until, self.offered = url, until, subprotocol
+        self.subprotocol: str | None = None
         self.advertised: dict[str, dict] = {}
         self.messages: list[tuple[str, int, bytes]] = []
         self.subscribed, self.done = threading.Event(), threading.Event()
         self.error: BaseException | None = None
 
     def run(self):
+        from websockets.exceptions import ConnectionClosedOK
         from websockets.sync.client import connect
         try:
-            with connect(self.url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"], open_timeout=WAIT) as ws:
+            with connect(self.url, subprotocols=[self.offered], open_timeout=WAIT, max_size=None) as ws:
+                self.subprotocol = ws.subprotocol
                 by_id = {}
                 while len(by_id) < len(CHANNELS):
                     m = json.loads(ws.recv(timeout=WAIT))
@@ -105,7 +109,10 @@ class Client(threading.Thread):
                     {"id": i, "channelId": cid} for i, cid in enumerate(ids)]}))
                 self.subscribed.set()
                 while True:
-                    m = ws.recv(timeout=WAIT)
+                    try:
+                        m = ws.recv(timeout=WAIT)
+                    except ConnectionClosedOK:  # the server stopped, the command having ended
+                        return
                     if isinstance(m, bytes) and m[0] == 1:  # message data: op, subscription id, log time
                         sub, ns = struct.unpack_from("<IQ", m, 1)
                         self.messages.append((subs[sub], ns, bytes(m[13:])))
@@ -128,11 +135,13 @@ def _nothing(topics):
 
 @pytest.fixture
 def live():
-    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
-    pytest.importorskip("websockets")
+    pytest.importorskip("websockets", reason="the live view needs the extra 'live' (websockets)")
     from selfid_cli.logs.live import LiveStream
     with LiveStream(0, backlog=100_000) as stream:  # a backlog the whole run fits in: no drops
         yield stream
+
+
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 
 
 def _join(stream, **kw):
@@ -143,8 +152,10 @@ def _join(stream, **kw):
     return client
 
 
-def test_a_websocket_client_receives_the_logs_channels_and_messages(toy, traj, tmp_path, live):
-    client = _join(live)
+@pytest.mark.parametrize("subprotocol", SUBPROTOCOLS)
+def test_a_websocket_client_receives_the_logs_channels_and_messages(toy, traj, tmp_path, live, subprotocol):
+    client = _join(live, subprotocol=subprotocol)
+    assert client.subprotocol == subprotocol  # the name it offered is the one agreed
     out = _trace(traj, tmp_path / "s", live=live)
     assert out.status == "finished"
     assert client.done.wait(WAIT) and client.error is None, client.error
@@ -205,7 +216,7 @@ def test_a_late_client_and_a_leaving_client_change_nothing(toy, traj, tmp_path, 
 
 
 def test_live_on_a_port_in_use_is_one_line_and_nothing_is_written(toy, traj, tmp_path, cli):
-    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
+    pytest.importorskip("websockets", reason="the live view needs the extra 'live' (websockets)")
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
@@ -218,7 +229,7 @@ def test_live_on_a_port_in_use_is_one_line_and_nothing_is_written(toy, traj, tmp
 
 
 def test_live_from_the_command_line_shows_the_address_and_bad_input_stays_one_line(toy, traj, tmp_path, cli):
-    pytest.importorskip("foxglove", reason="the live view needs the extra 'live' (foxglove-sdk)")
+    pytest.importorskip("websockets", reason="the live view needs the extra 'live' (websockets)")
     code, out, err = cli("trace", traj, "--session", tmp_path / "s", "--create", "--backend", "toy",
                          "--initial", "8", "-q", "--live", "0")
     assert code == 0 and "status    finished" in out
@@ -227,13 +238,82 @@ def test_live_from_the_command_line_shows_the_address_and_bad_input_stays_one_li
     assert code == 2 and err.count("\n") == 1 and err.startswith("selfid: error: ")
 
 
-def test_live_without_the_sdk_is_one_line(toy, traj, tmp_path, cli, monkeypatch):
+def test_live_without_websockets_is_one_line(toy, traj, tmp_path, cli, monkeypatch):
     import sys
-    monkeypatch.setitem(sys.modules, "foxglove", None)  # as if not installed: import fails
+    monkeypatch.setitem(sys.modules, "websockets.asyncio.server", None)  # as if not installed: import fails
     code, out, err = cli("explore", "--session", tmp_path / "s", "--backend", "toy", "--initial", "8", "--live")
     assert code == 2 and out == ""
-    assert err.strip() == "selfid: error: --live needs the foxglove-sdk package: pip install 'selfid[live]'"
+    assert err.strip() == "selfid: error: --live needs the websockets package: pip install 'selfid[live]'"
     assert not (tmp_path / "s").exists()
+
+
+def test_a_client_offering_neither_name_is_refused_quietly(live, capfd):
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+    for offered in (["foxglove.websocket.v2"], None):
+        with pytest.raises(InvalidStatus) as exc:
+            connect(live.url, subprotocols=offered, open_timeout=WAIT)
+        assert exc.value.response.status_code == 400
+    assert live.refused == 2
+    client = _join(live, subprotocol="foxglove.websocket.v1")  # the server still serves
+    assert client.error is None
+    out, err = capfd.readouterr()  # the process's own stderr, at the file descriptor
+    assert err == "" and out == ""
+
+
+# -- the command line, in a process of its own: what a user sees ----------------------------
+
+RUN_WITH_TOY = ("import sys, toybackend; from selfid_cli.plants import registry; registry.register(toybackend.TOY); "
+                "from selfid_cli.cli.main import main; sys.argv[0] = 'selfid'; main()")
+
+
+def _selfid(*args):
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tests"))
+    return subprocess.Popen([sys.executable, "-c", RUN_WITH_TOY, *map(str, args)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+
+
+@pytest.mark.slow
+def test_live_wait_holds_the_run_until_a_client_subscribes_and_each_name_gets_every_message(traj, tmp_path):
+    pytest.importorskip("websockets", reason="the live view needs the extra 'live' (websockets)")
+    proc = _selfid("trace", traj, "--session", tmp_path / "s", "--create", "--backend", "toy", "--initial", "8",
+                   "--seed", "5", "-q", "--live", "0", "--live-wait", WAIT)
+    try:
+        url = proc.stderr.readline().split()[1]  # live      ws://127.0.0.1:PORT  (...)
+        assert proc.stderr.readline().startswith("live      waiting for a client to subscribe")
+        # the run is held: the log holds its /run only, and nothing has been streamed
+        clients = [Client(url, until=lambda topic, message: False, subprotocol=p) for p in SUBPROTOCOLS]
+        clients[0].start()
+        assert clients[0].subscribed.wait(WAIT) and clients[0].error is None, clients[0].error
+        assert proc.stderr.readline() == "live      a client subscribed; the run starts\n"
+        clients[1].start()  # the second joins while the run goes on: it may miss the start
+        out, err = proc.communicate(timeout=WAIT)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0 and "status    finished" in out and err == ""
+    for c in clients:  # each read until the server closed, after the command had ended
+        assert c.done.wait(WAIT) and c.error is None, c.error
+    log = next((tmp_path / "s" / "runs").glob("*-trace.mcap"))
+    _channels, msgs = _mcap(log)
+    assert clients[0].subprotocol == "foxglove.sdk.v1" and clients[1].subprotocol == "foxglove.websocket.v1"
+    assert clients[0].messages == msgs  # every message of the run, from its /run on, as the log has them
+    late = clients[1].messages
+    assert late and late[-1] == msgs[-1] and all(m in msgs for m in late)  # the end, whatever it joined at
+
+
+def test_live_wait_without_a_client_runs_after_its_timeout(toy, traj, tmp_path, cli):
+    pytest.importorskip("websockets", reason="the live view needs the extra 'live' (websockets)")
+    code, out, err = cli("trace", traj, "--session", tmp_path / "s", "--create", "--backend", "toy",
+                         "--initial", "8", "-q", "--live", "0", "--live-wait", "0.2")
+    assert code == 0 and "status    finished" in out
+    assert err.splitlines()[1:] == ["live      waiting for a client to subscribe (at most 0.2 s)",
+                                    "live      no client after 0.2 s; the run starts without one"]
+    for bad in ("inf", "nan", "-1"):
+        code, out, err = cli("trace", traj, "--session", tmp_path / "s", "--live-wait", bad)
+        assert code == 2 and out == "" and err.count("\n") == 1 and "--live-wait" in err, err
 
 
 # -- the shipped layout ---------------------------------------------------------------------

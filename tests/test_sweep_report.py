@@ -164,6 +164,10 @@ def test_sigma_figure_bars_are_the_summary_adapting_means(varied, tmp_path):
         assert _plotted(s.adapt_mean[i]) == _pooled(cell, "adapt_mean_finished", "finished")  # bars: finished
         assert s.finished[i] == sum(row["finished"] for row in cell) and s.runs[i] == sum(row["runs"] for row in cell)
         assert _plotted(s.error_mean[i]) == _pooled(cell, "error_mean_mm", "finished")
+        # the error panel's points, n and spread: each finished trace's mean error
+        assert len(s.errors[i]) == s.finished[i] and _plotted(np.mean(s.errors[i]) if s.errors[i] else np.nan) \
+            == _pooled(cell, "error_mean_mm", "finished")
+        assert s.error_sd[i] == (np.std(s.errors[i], ddof=1) if len(s.errors[i]) > 1 else 0.0)
         assert s.share_finished[i] == sum(row["finished"] for row in cell) / sum(row["runs"] for row in cell)
     assert [p.name for p in fig.paths] == ["sigma.png", "sigma.pdf"]
 
@@ -206,6 +210,26 @@ def test_overlays_draw_one_run_per_cell_with_the_actions_the_table_counts(swept,
             assert len(o.exploratory) == row["explore_actions"] and len(o.adapting) == row["adapt_actions"]
             assert len(o.reference) == row["keypoints_total"] + 1
             assert o.executed is not None and len(o.executed) == row["mpc_steps"] + row["adapt_actions"] + 1
+    # the title says what is drawn: the sweep's 4 traces of a cell differ in initial actions (6, 8),
+    # its transfers do not
+    trace_grid, transfer_grid = fig.grids
+    assert set().union(*trace_grid.initials.values()) == {6, 8}
+    assert "one trace per panel of n = 4, the lowest seed (its traces differ in initial actions" in trace_grid.title()
+    assert transfer_grid.title().endswith("one trace per panel of n = 1, the lowest seed")
+
+
+def test_fewer_than_five_values_are_drawn_as_points_not_a_box():
+    from selfid_cli.report.style import MIN_BOX, boxes, pyplot
+    assert MIN_BOX == 5
+    fig, ax = pyplot().subplots()
+    boxes(ax, [[1.0, 2.0], [1.0, 2.0, 3.0, 4.0, 5.0], []], [0, 1, 2], "blue")
+    circles = [ln for ln in ax.lines if ln.get_marker() == "o"]
+    assert len(circles) == 1 and list(circles[0].get_ydata()) == [1.0, 2.0]  # the 2: points, at x 0
+    assert all(abs(x) < 0.2 for x in circles[0].get_xdata())
+    medians = [ln for ln in ax.lines if ln.get_marker() != "o" and len(ln.get_xdata()) == 2
+               and ln.get_ydata()[0] == ln.get_ydata()[1] == 3.0]
+    assert medians  # the 5: a box, its median at 3
+    assert [t.get_text() for t in ax.texts] == ["n=2", "n=5", "n=0"]
 
 
 @pytest.mark.parametrize("body, needle", [

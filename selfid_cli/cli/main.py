@@ -7,6 +7,7 @@ stop a run cleanly (selfid_cli.runs.signals) and exit 130, 143 and 129.
 
 from __future__ import annotations
 
+import json
 import signal
 import sys
 
@@ -15,6 +16,8 @@ from rich.console import Console
 
 from selfid_cli import __version__
 from selfid_cli.calibrate import cli as calibrate_cli
+from selfid_cli.cli.live import LIVE_WAIT, live_port, optional_values
+from selfid_cli.cli.live import run as live_run
 from selfid_cli.config.resources import shipped_names
 from selfid_cli.errors import UserError
 from selfid_cli.runs import signals
@@ -26,7 +29,7 @@ except ImportError:  # pragma: no cover - older typer with click installed
 
 # plain (click) help: flags are shown as flags, without a value
 app = typer.Typer(
-    name="selfid", add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
+    name="selfid", add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
     help="Self-identification and MPC of in-hand manipulation on a Yale OpenHand Model O: explore a "
          "new grasp with a few actions, learn GP models of how the controls move the object, trace "
          "paths with MPC. Runs on a simulated hand (MuJoCo, the default) or the real one.")
@@ -62,6 +65,11 @@ ApartOpt = typer.Option(False, "--apart", help="On an existing session: run with
 LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
                        help="Stream the run to Foxglove while it runs: a WebSocket server on 127.0.0.1:PORT "
                             "(8765 if no port given; see docs/logs.md). Needs the extra 'live'.")
+LiveWaitOpt = typer.Option(None, "--live-wait", min=0.0, metavar="[SECONDS]",
+                           help="With the live view (implies --live): hold the run, before its first action, until "
+                                f"a client subscribes, at most SECONDS ({LIVE_WAIT:g} if none given); then it runs "
+                                "anyway.")
+JsonOpt = typer.Option(False, "--json", help="Print the summary as one JSON object on stdout (nothing else there).")
 
 
 def _version(value: bool) -> None:
@@ -84,13 +92,17 @@ def _backend(value: str | None) -> str | None:
     return value
 
 
-def _finish(outcome) -> None:
-    """Print the run's summary; exit 0 (finished), 1 (not finished), 128 + n (stopped by signal n)."""
-    from selfid_cli.cli.progress import summary_lines
+def _finish(outcome, as_json: bool = False) -> None:
+    """Print the run's summary (as text, or with --json one JSON object); exit 0 (finished),
+    1 (not finished), 128 + n (stopped by signal n)."""
+    from selfid_cli.cli.progress import summary_json, summary_lines
     from selfid_cli.core.records import RunStatus
     with signals.deferred():  # a signal now would cut the summary of a run that is saved already
-        for line in summary_lines(outcome):
-            out.print(line)
+        if as_json:
+            print(summary_json(outcome), flush=True)  # plain print: rich would wrap or style it
+        else:
+            for line in summary_lines(outcome):
+                out.print(line)
     late = outcome.late_signal or signals.take()
     if outcome.signal is not None:  # the run was stopped by it, and saved
         if outcome.signal != signal.SIGINT:
@@ -107,35 +119,20 @@ def _finish(outcome) -> None:
         raise typer.Exit(1)
 
 
+def _written(result, out_dir: str, as_json: bool) -> None:
+    """A report's or an export's notes (stderr) and files: one a line, or with --json one object."""
+    for note in result.notes:
+        err.print(f"selfid: {note}", markup=False)
+    if as_json:
+        print(json.dumps({"out": str(out_dir), "written": [str(p) for p in result.written], "notes": result.notes}))
+        return
+    for path in result.written:
+        out.print(str(path))
+
+
 def _at_least(name: str, value: int | None, low: int) -> None:
     if value is not None and value < low:
         raise UserError(f"{name} must be at least {low}, got {value}")
-
-
-def _with_progress(quiet: bool, fn):
-    from selfid_cli.cli.progress import RunProgress
-    with RunProgress(err, enabled=not quiet and err.is_terminal) as prog:
-        return fn(prog)
-
-
-def _run(quiet: bool, port: int | None, fn):
-    """fn(progress, live) under the progress bar. With --live the stream is started first (a port
-    in use stops here, before anything is written) and its address shown once the run starts
-    (so that a bad input is still one line)."""
-    if port is None:
-        return _with_progress(quiet, lambda p: fn(p, None))
-    from selfid_cli.logs.live import LiveStream
-    with LiveStream(port) as live:
-        shown = False
-
-        def announce(progress, rec):
-            nonlocal shown
-            if not shown:
-                shown = True
-                err.print(f"live      {live.url}  (Foxglove: Open connection, Foxglove WebSocket; "
-                          "layout configs/foxglove/selfid-live.json)", markup=False)
-            progress(rec)
-        return _with_progress(quiet, lambda p: fn(lambda rec: announce(p, rec), live))
 
 
 ModeOpt = typer.Option(None, "--mode", help="path: trace the keypoints as a path (Alg. 1); waypoints: stop on each "
@@ -149,7 +146,8 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
             initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions d + a (Alg. 2)."),
             backend: str | None = BackendOpt, config: str | None = ConfigOpt,
             variant: str | None = VariantOpt, seed: int = SeedOpt, quiet: bool = QuietOpt,
-            live: int | None = LiveOpt, apart: bool = ApartOpt) -> None:
+            live: int | None = LiveOpt, apart: bool = ApartOpt, live_wait: float | None = LiveWaitOpt,
+            as_json: bool = JsonOpt) -> None:
     """Explore a new grasp: N exploratory actions, then fit the GP models Gamma and Gamma^-1.
 
     Creates the session, or extends an existing one's dataset with a new grasp's actions.
@@ -158,8 +156,8 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
     from selfid_cli.runs.requests import ExploreRequest
     req = ExploreRequest(session=session, object=obj, initial=initial, config=config, variant=variant,
                          backend=backend, seed=seed, apart=apart)
-    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
-    _finish(outcome)
+    outcome = live_run(err, quiet, live_port(live, live_wait), live_wait, lambda p, lv: core_app.run(req, progress=p, live=lv))
+    _finish(outcome, as_json)
 
 
 @app.command(short_help="Trace a trajectory with MPC, adapting the model as it goes.")
@@ -173,7 +171,7 @@ def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES
                                       "(--initial actions) and trace in one run."),
           force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
           live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt,
-          apart: bool = ApartOpt) -> None:
+          apart: bool = ApartOpt, live_wait: float | None = LiveWaitOpt, as_json: bool = JsonOpt) -> None:
     """Trace a trajectory with MPC (Alg. 1, 3), updating the model when the error exceeds gamma.
 
     Uses the session's model; a session without one explores first (--initial actions). With
@@ -184,8 +182,8 @@ def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES
     req = TraceRequest(trajectory=trajectory, session=session, object=obj, initial=initial, config=config,
                        variant=variant, backend=backend, seed=seed, any_backend=any_backend, create=create,
                        force=force, controller=controller, mode=mode, scale=scale, apart=apart)
-    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
-    _finish(outcome)
+    outcome = live_run(err, quiet, live_port(live, live_wait), live_wait, lambda p, lv: core_app.run(req, progress=p, live=lv))
+    _finish(outcome, as_json)
 
 
 @app.command(short_help="Start a new object from another session's model.")
@@ -197,15 +195,16 @@ def transfer(trajectory: str = typer.Argument(..., help="Trajectory to trace on 
              config: str | None = ConfigOpt, variant: str | None = VariantOpt, seed: int = SeedOpt,
              any_backend: bool = typer.Option(False, "--any-backend", help="Use a model learned on another backend."),
              force: bool = ForceOpt, controller: str | None = ControllerOpt, quiet: bool = QuietOpt,
-             live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt) -> None:
+             live: int | None = LiveOpt, mode: str | None = ModeOpt, scale: float = ScaleOpt,
+             live_wait: float | None = LiveWaitOpt, as_json: bool = JsonOpt) -> None:
     """Start a new object from a model saved on another (Sec. IV-C): no initial exploratory actions."""
     from selfid_cli.runs import plan as core_app
     from selfid_cli.runs.requests import TransferRequest
     req = TransferRequest(source=source, session=session, object=obj, trajectory=trajectory, config=config,
                           variant=variant, backend=backend, seed=seed, any_backend=any_backend, force=force,
                           controller=controller, mode=mode, scale=scale)
-    outcome = _run(quiet, live, lambda p, lv: core_app.run(req, progress=p, live=lv))
-    _finish(outcome)
+    outcome = live_run(err, quiet, live_port(live, live_wait), live_wait, lambda p, lv: core_app.run(req, progress=p, live=lv))
+    _finish(outcome, as_json)
 
 
 @app.command(short_help="The paper's figures and a summary table from MCAP logs alone.")
@@ -215,6 +214,8 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
                                          "(each is named) instead of refusing."),
            pool: bool = typer.Option(False, "--pool", help="Pool runs of different experiments (sweeps), and runs "
                                      "that differ in a setting (kept apart by default), in one report."),
+           as_json: bool = typer.Option(False, "--json", help="Print what was written (and the notes) as one JSON "
+                                        "object on stdout."),
            success_mm: list[float] = typer.Option([], "--success-mm", help="Waypoints: a final error under this (mm) "
                                                   "is a success; repeat for several (default 0.5 and 1).")) -> None:
     """Regenerate the paper's figures and a summary table from MCAP logs alone.
@@ -225,10 +226,19 @@ def report(runs: list[str] = typer.Argument(..., help="MCAP logs, session folder
     """
     from selfid_cli import report as report_mod
     result = report_mod.report(runs, out_dir, skip_bad=skip_bad, pool=pool, success_mm=success_mm)
-    for note in result.notes:
-        err.print(f"selfid: {note}", markup=False)
-    for path in result.written:
-        out.print(str(path))
+    _written(result, out_dir, as_json)
+
+
+@app.command(short_help="Export runs for other tools: ROS 2 bags, NumPy or CSV files.")
+def export(runs: list[str] = typer.Argument(..., help="MCAP logs, session folders or sweep folders."),
+           to: str = typer.Option(..., "--to", help="ros2 (a rosbag2 per log, MCAP storage, standard ROS 2 types; "
+                                  "needs the extra 'ros'), npz or csv (each session's dataset, each log's steps)."),
+           out_dir: str = typer.Option(..., "--out", help="Folder for the exports (nothing in it is overwritten)."),
+           as_json: bool = typer.Option(False, "--json", help="Print what was written as one JSON object.")) -> None:
+    """Export runs for other tools: ROS 2 bags, or the dataset and the steps as NumPy or CSV files."""
+    from selfid_cli.logs.export import export as export_runs
+    result = export_runs(runs, to, out_dir)
+    _written(result, out_dir, as_json)
 
 
 @app.command(short_help="Run an experiment grid, each cell a session; resumable.")
@@ -311,23 +321,8 @@ def session_migrate(session: str = typer.Argument(..., help="A session folder of
         out.print(f"migrated  {line}", markup=False)
 
 
-def _live_port_optional(args: list[str]) -> list[str]:
-    """`--live` without a port number means the default port (typer has no optional option values)."""
-    if "--live" not in args:
-        return args
-    from selfid_cli.logs.live import DEFAULT_PORT
-    out: list[str] = []
-    for i, a in enumerate(args):
-        out.append(a)
-        if a == "--":
-            return out + args[i + 1:]
-        if a == "--live" and (i + 1 == len(args) or not args[i + 1].isdigit()):
-            out.append(str(DEFAULT_PORT))
-    return out
-
-
 def main(argv: list[str] | None = None) -> None:
-    args = _live_port_optional(sys.argv[1:] if argv is None else list(argv))
+    args = optional_values(sys.argv[1:] if argv is None else list(argv))
     command = typer.main.get_command(app)
     try:
         # one BLAS thread, also for the libraries loaded later (selfid_cli/runs/threads.py); sweep

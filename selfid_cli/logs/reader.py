@@ -7,6 +7,11 @@ everything before the tear is returned. Anything else that does not read -- an e
 file that is not MCAP, a bad record or checksum before the end, a finished file (MCAP magic at
 its end) that does not read through to its footer -- is *corrupt*: ``LogError``, naming the file
 and where.
+
+Only the mcap package's public API is used: each top-level record (framed by its opcode and
+length, as the MCAP specification lays them out) is decoded by ``mcap.stream_reader.StreamReader``,
+which checks chunk CRCs and unpacks chunks; a record is handed to it followed by a synthetic
+footer and the closing magic, so that the end of what it reads is the record's own end.
 """
 
 from __future__ import annotations
@@ -16,15 +21,29 @@ import io
 import json
 from pathlib import Path
 
-from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Footer, Message
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 
 from selfid_cli.errors import UserError
 
 MAGIC = b"\x89MCAP0\r\n"
 _KNOWN = {int(op) for op in Opcode}
+_READ = {Opcode.CHUNK, Opcode.CHANNEL, Opcode.MESSAGE, Opcode.FOOTER}
+# a footer record (opcode, length 20, summary start, summary offset start, summary CRC: zeros)
+_END = bytes([Opcode.FOOTER]) + (20).to_bytes(8, "little") + bytes(20) + MAGIC
+
+
+def _records(record: bytes, opcode: int) -> list:
+    """The records in one top-level record (a chunk's, unpacked and CRC-checked; else itself)."""
+    tail = MAGIC if opcode == Opcode.FOOTER else _END
+    got = []
+    for rec in StreamReader(io.BytesIO(record + tail), skip_magic=True, validate_crcs=True,
+                            record_size_limit=None).records:
+        got.append(rec)
+    if opcode != Opcode.FOOTER:
+        got.pop()  # the synthetic footer
+    return got
 
 
 class LogError(UserError):
@@ -75,22 +94,13 @@ def scan_log(path: str | Path) -> LogScan:
         opcode, length = data[pos], int.from_bytes(data[pos + 1:pos + 9], "little")
         if opcode not in _KNOWN:
             raise corrupt(pos, f"unknown record type {opcode:#04x}")
-        body = data[pos + 9:pos + 9 + length]
-        stream = ReadDataStream(io.BytesIO(body))
         try:
-            if opcode == Opcode.CHUNK:
-                records = breakup_chunk(Chunk.read(stream), validate_crc=True)
-            elif opcode == Opcode.CHANNEL:
-                records = [Channel.read(stream)]
-            elif opcode == Opcode.MESSAGE:
-                records = [Message.read(stream, length)]
-            elif opcode == Opcode.FOOTER:
-                Footer.read(stream)
+            # schemas, indexes, statistics, metadata: nothing the report reads
+            records = _records(data[pos:pos + 9 + length], opcode) if opcode in _READ else []
+            if opcode == Opcode.FOOTER:
                 if data[pos + 9 + length:] != MAGIC:
                     raise ValueError("the footer is not followed by the closing magic")
                 return LogScan(path, messages, True)
-            else:  # schemas, indexes, statistics: nothing the report reads
-                records = []
         except Exception as exc:  # a bad chunk (CRC, compression) or record
             raise corrupt(pos, f"{Opcode(opcode).name.lower()} record: {exc or type(exc).__name__}") from None
         for rec in records:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -153,6 +154,21 @@ def messages(rec: Record, ns: int, frame: str = "camera") -> list[tuple[str, dic
     return out
 
 
+def run_metadata(command: str, variant: str, seed: int, info: dict) -> dict[str, str]:
+    """The log's metadata record: command, variant, seed, session, run, backend, object, selfid's
+    version, git commit (empty outside a git checkout) and whether it was dirty, the command
+    line and the platform."""
+    origin = info.get("origin") or {}
+    versions = info.get("versions") or {}
+    dirty = origin.get("git_dirty")
+    return {"command": command, "variant": variant, "seed": str(int(seed)), "session": str(info.get("session", "")),
+            "run": str(info.get("run", "")), "backend": str(info.get("backend", "")),
+            "object": str(info.get("object", "")), "selfid_version": str(versions.get("selfid") or ""),
+            "git_commit": origin.get("git_commit") or "", "git_dirty": "" if dirty is None else str(dirty).lower(),
+            "command_line": shlex.join(origin.get("argv") or []), "platform": origin.get("platform", ""),
+            "python": origin.get("python", "")}
+
+
 class Mirror(Protocol):
     """What else receives every message the log writes (the live stream)."""
 
@@ -192,7 +208,10 @@ class McapLog:
             self._writer.flush()
 
     def run_info(self, command: str, variant: str, seed: int, info: dict) -> None:
+        """The /run message, and the same run's identity as an MCAP metadata record ``selfid``
+        (strings: what tools list without reading messages, e.g. ``mcap info``)."""
         self.write("/run", {"command": command, "variant": variant, "seed": int(seed), "info": info})
+        self._writer.add_metadata("selfid", run_metadata(command, variant, seed, info))
         self.flush()
 
     def __call__(self, rec: Record, flush: bool = True) -> None:

@@ -65,18 +65,37 @@ def count_labels(ax, positions, counts, color="0.3", prefix="n=", row: int = 0) 
                 color=color, clip_on=False)
 
 
+MIN_BOX = 5  # fewer values than this are drawn as points: a box of 2 or 4 says less than they do
+
+
+def points(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None) -> None:
+    """Each value of each group as a hollow circle, spread evenly across the group's width."""
+    xs, ys = [], []
+    for x, g in zip(positions, groups):
+        k = len(g)
+        xs += list(x + (np.linspace(-0.25, 0.25, k) * width if k > 1 else [0.0]))
+        ys += list(g)
+    if xs:
+        ax.plot(xs, ys, "o", mfc="none", color=color, ms=3.5, mew=0.8, linestyle="none", label=label)
+
+
 def boxes(ax, groups: Sequence[Sequence[float]], positions, color, width=0.35, label=None, counts: bool = True,
           row: int = 0) -> None:
-    """One box per group at its position, with its n above (``row``: see count_labels); an empty
-    group keeps its place, drawn as nothing but its n=0."""
+    """One box per group at its position, with its n above (``row``: see count_labels); a group
+    of fewer than MIN_BOX values is drawn as its points instead; an empty group keeps its
+    place, drawn as nothing but its n=0."""
     if counts:
         count_labels(ax, positions, [len(g) for g in groups], color=color, row=row)
-    if not any(len(g) for g in groups):
+    few = [(x, g) for x, g in zip(positions, groups) if 0 < len(g) < MIN_BOX]
+    many = [(x, g) for x, g in zip(positions, groups) if len(g) >= MIN_BOX]
+    if few:
+        points(ax, [g for _, g in few], [x for x, _ in few], color, width, label=label if not many else None)
+    if not many:
         return
-    data = [g if len(g) else [np.nan] for g in groups]
-    bp = ax.boxplot(data, positions=positions, widths=width, patch_artist=False, showfliers=True,
-                    boxprops={"color": color}, whiskerprops={"color": color, "ls": "--"}, capprops={"color": color},
-                    medianprops={"color": color}, flierprops={"marker": "+", "markeredgecolor": "red", "ms": 4})
+    bp = ax.boxplot([g for _, g in many], positions=[x for x, _ in many], widths=width, patch_artist=False,
+                    showfliers=True, boxprops={"color": color}, whiskerprops={"color": color, "ls": "--"},
+                    capprops={"color": color}, medianprops={"color": color},
+                    flierprops={"marker": "+", "markeredgecolor": "red", "ms": 4})
     if label:
         bp["boxes"][0].set_label(label)
 

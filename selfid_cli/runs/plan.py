@@ -26,7 +26,7 @@ from selfid_cli.plants import registry
 from selfid_cli.runs.lifecycle import Outcome, Progress, RunPlan, execute, no_progress
 from selfid_cli.runs.reach import guard_reach
 from selfid_cli.runs.requests import ConfigArg, ExploreRequest, TraceRequest, TransferRequest
-from selfid_cli.runs.runinfo import RunInfo
+from selfid_cli.runs.runinfo import RunInfo, origin
 from selfid_cli.store.durable import versions
 from selfid_cli.store.session import MODEL, Session
 
@@ -112,7 +112,7 @@ def _info(command: str, cfg: configmod.RunConfig, obj: registry.ObjectRef, seed:
     return RunInfo(command=command, variant=cfg.algorithm.variant, seed=seed, backend=cfg.backend, object=obj.name,
                    object_spec=obj.spec, sigma=cfg.algorithm.mpc.sigma, controller=cfg.algorithm.controller.kind,
                    alpha=lp.alpha, gamma=lp.gamma, waypoint_spacing=lp.waypoint_spacing, object_params=obj.params,
-                   versions=versions(), **kw)
+                   versions=versions(), origin=origin(), **kw)
 
 
 def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> configmod.RunConfig:

@@ -7,6 +7,11 @@ configuration key paths: if a figure needs a value, it is a field here.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import platform
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 
@@ -32,6 +37,8 @@ class RunInfo:
         scale: the factor its keypoints were multiplied by (--scale).
     object_params: the object as the backend knows it (a simulated object's whole file), if any.
     versions: selfid's, Python's and each library's version.
+    origin: where the run was made (``origin()``): selfid's git commit (when it runs from a git
+        checkout), the command line and the platform.
     For a transfer: the source session, its object, its dataset size and its model's sha256.
     """
 
@@ -69,6 +76,7 @@ class RunInfo:
     model: dict | None = None
     object_params: dict | None = None
     versions: dict | None = None
+    origin: dict | None = None
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -83,3 +91,31 @@ class RunInfo:
             known.setdefault(k, "?")
         known.setdefault("seed", 0)
         return cls(**known)
+
+
+@functools.cache
+def _git() -> tuple[str | None, bool | None]:
+    """The commit of the checkout selfid runs from, and whether its tracked files differ from it;
+    (None, None) when selfid is not run from a git checkout of its own (an installed wheel) or
+    git is not there."""
+    root = Path(__file__).resolve().parents[2]
+    if not ((root / ".git").exists() and (root / "pyproject.toml").is_file()):
+        return None, None
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return None, None
+        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    return head.stdout.strip() or None, (bool(status.stdout.strip()) if status.returncode == 0 else None)
+
+
+def origin() -> dict:
+    """git_commit and git_dirty (None outside a git checkout), the process's command line
+    (argv), and the platform (platform.platform(), the machine, Python's implementation)."""
+    commit, dirty = _git()
+    return {"git_commit": commit, "git_dirty": dirty, "argv": list(sys.argv),
+            "platform": platform.platform(), "machine": platform.machine(),
+            "python": f"{platform.python_implementation()} {platform.python_version()}"}

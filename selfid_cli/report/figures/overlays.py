@@ -34,6 +34,17 @@ class OverlayGrid:
     kind: str                                 # "trace" or "transfer"
     cells: dict[tuple[str, str], Overlay]     # (object, trajectory) -> its panel
     counts: dict[tuple[str, str], int] = dataclasses.field(default_factory=dict)  # traces behind each panel
+    initials: dict[tuple[str, str], set] = dataclasses.field(default_factory=dict)  # their initial actions
+
+    def title(self) -> str:
+        """What the grid draws: one trace per panel, which one, and of how many."""
+        what = "Model transfer" if self.kind == "transfer" else "Trajectory tracing"
+        n = sorted(set(self.counts.values())) or [1]
+        of = f"{n[0]}" if len(n) == 1 else f"{n[0]}-{n[-1]}"
+        which = "the lowest seed"
+        if any(len(v) > 1 for v in self.initials.values()):
+            which += " (its traces differ in initial actions:\neach panel names its seed and initial actions)"
+        return f"{what} - variant {self.variant} (POM, mm)\none trace per panel of n = {of}, {which}"
 
 
 @dataclasses.dataclass
@@ -70,7 +81,9 @@ def draw_overlay(ax, o: Overlay) -> None:
     what = f"error {e:.2f} mm, {r.adapt_actions} adapting" if e is not None else f"{r.adapt_actions} adapting"
     if not r.finished:  # on its own line, so it stays within the panel
         what = f"{r.status.replace('_', ' ')}{'' if r.complete else ', log cut short'}: {r.reached}/{r.total}\n{what}"
-    ax.set_title(f"{r.object} / {r.trajectory}\n{what}", fontsize=6, color="black" if r.finished else "crimson")
+    initial = f"the source's {r.model_initial} initial" if r.command == "transfer" else f"{r.model_initial} initial"
+    ax.set_title(f"{r.object} / {r.trajectory} (seed {r.seed}, {initial})\n{what}", fontsize=6,
+                 color="black" if r.finished else "crimson")
     ax.tick_params(labelsize=6)
 
 
@@ -81,19 +94,22 @@ def _trajectory_key(t: str | None) -> int:
 def _grids(runs: list[Run]) -> list[OverlayGrid]:
     by_variant: dict[str, dict] = defaultdict(dict)
     counts: dict[str, dict] = defaultdict(lambda: defaultdict(int))
+    initials: dict[str, dict] = defaultdict(lambda: defaultdict(set))
     traced = [r for r in runs if r.keypoints is not None]
     for r in sorted(traced, key=lambda r: (r.seed, r.model_initial != 20, r.model_initial, str(r.path))):
         key = (r.object, r.trajectory, "transfer" if r.command == "transfer" else "trace")
         by_variant[r.variant].setdefault(key, r)   # one run per cell: the lowest seed, 20 actions first
         counts[r.variant][key] += 1
+        initials[r.variant][key].add(r.model_initial)
     grids = []
     for variant, cells in sorted(by_variant.items()):
         for kind in ("trace", "transfer"):
             sel = {(k[0], k[1]): overlay(r) for k, r in cells.items() if k[2] == kind}
             if sel:
                 n = {(k[0], k[1]): c for k, c in counts[variant].items() if k[2] == kind}
+                init = {(k[0], k[1]): v for k, v in initials[variant].items() if k[2] == kind}
                 grids.append(OverlayGrid(f"overlays_{variant}" + ("_transfer" if kind == "transfer" else ""),
-                                         variant, kind, sel, n))
+                                         variant, kind, sel, n, init))
     return grids
 
 
@@ -115,12 +131,8 @@ def _draw_grid(plt, grid: OverlayGrid, trajs: list, out: Path) -> list[Path]:
                 h.append(hh)
                 lab.append(ll)
     fig.legend(h, lab, loc="lower center", ncol=len(lab), frameon=False, bbox_to_anchor=(0.5, -0.01))
-    what = "Model transfer" if grid.kind == "transfer" else "Trajectory tracing"
-    n = sorted(set(grid.counts.values())) or [1]
-    of = f"{n[0]}" if len(n) == 1 else f"{n[0]}-{n[-1]}"
-    fig.suptitle(f"{what} - variant {grid.variant} (POM, mm): one trace per panel (the lowest seed) of n = {of}",
-                 y=1.0, fontsize=7)
-    fig.tight_layout(rect=(0, 0.03, 1, 0.98))
+    fig.suptitle(grid.title(), y=1.0, fontsize=7)
+    fig.tight_layout(rect=(0, 0.03, 1, 0.98 - 0.04 * grid.title().count("\n") / len(objs)))
     return save(fig, out, grid.name, tight=False)
 
 

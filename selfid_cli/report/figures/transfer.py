@@ -2,8 +2,8 @@
 beside the source object traced with its own exploration; transfer_<variant>.png.
 
 Green: the source object, traced after its own initial actions; blue: the target objects, traced
-with the source's model and none of their own. Each box shows its n; error boxes hold the
-finished traces only.
+with the source's model and none of their own. Each box shows its n (fewer than five traces
+are drawn as their points, style.MIN_BOX); error boxes hold the finished traces only.
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def _draw(plt, p: TransferPanel, out: Path) -> list[Path]:
     boxes(a2, p.target_explored, pos[1:], BLUE, width=0.6)
     init = p.source_initial if p.source_initial is not None else "?"
     legend = [Line2D([], [], color=GREEN, label=f"source object, own exploration ({init} initial actions)"),
-              Line2D([], [], color=BLUE, label="targets, the source's model (0 initial actions)")]
+              Line2D([], [], color=BLUE, marker="o", mfc="none", label="targets, the source's model (0 initial actions)")]
     for ax, yl in ((a1, "Manipulation error (mm)"), (a2, "# of exploratory actions\n(initial + adapting)")):
         ax.set_xticks(pos, labels, rotation=25, ha="right")
         ax.set_ylabel(yl)
