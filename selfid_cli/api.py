@@ -10,7 +10,8 @@
 ``ExploreRequest``, ``TraceRequest``, ``TransferRequest``) as keyword arguments, or ``run`` takes
 a request built beforehand; each returns an ``Outcome`` (the run's status, its metrics as in its
 summary.json, its log). A bad input raises ``UserError`` (one line, the CLI's message) before
-anything is written. ``report`` and ``sweep`` are `selfid report` and `selfid sweep`.
+anything is written. ``report``, ``export`` and ``sweep`` are `selfid report`, `selfid export`
+and `selfid sweep`.
 """
 
 from __future__ import annotations
@@ -29,6 +30,13 @@ def report(inputs: list[str], out: str, skip_bad: bool = False, pool: bool = Fal
     return _report(list(inputs), out, skip_bad=skip_bad, pool=pool, success_mm=success_mm)
 
 
+def export(inputs: list[str], to: str, out: str):
+    """`selfid export`: the runs under ``inputs`` as ROS 2 bags (``to="ros2"``), or their
+    datasets and steps as arrays (``"npz"``, ``"csv"``), into ``out`` (nothing there overwritten)."""
+    from selfid_cli.logs.export import export as _export
+    return _export(list(inputs), to, out)
+
+
 def sweep(experiment: str, jobs: int | None = None):
     """`selfid sweep`: every cell of an experiment file (a shipped name or a path); returns the
     ``SweepResult`` (each cell's status and metrics, as in the sweep's sweep.json)."""
@@ -36,5 +44,5 @@ def sweep(experiment: str, jobs: int | None = None):
     return run_sweep(experiment, jobs=jobs, progress=False)
 
 
-__all__ = ["explore", "trace", "transfer", "run", "report", "sweep", "ExploreRequest", "TraceRequest",
+__all__ = ["explore", "trace", "transfer", "run", "report", "export", "sweep", "ExploreRequest", "TraceRequest",
            "TransferRequest", "Outcome", "UserError", "ConfigError", "StorageError"]
