@@ -83,4 +83,29 @@ effects:
     moving_threshold_rpm: 2.29  # XM430 Moving Threshold, default 10 x 0.229 rev/min
     profile_velocity_rpm: 30.0  # the hardware backend's profile velocity
     frames_ms: 100.0            # 3 frames at 30 Hz after the servos stop
+  # 8-11: the real hand's remaining behaviour (docs/sim.md, "The real hand's remaining behaviour"):
+  # off in the hardware profile (its results stay as measured), on in configs/profiles/realhand.yaml
+  sensing:                    # 8. a real camera's sensing noise on top of the tracker's
+    enabled: false
+    white_mm: 0.03
+    wander_mm: 0.0
+    wander_steps: 10.0
+  tension_friction:           # 9. tendon friction growing with tension (capstan), compliant pads
+    enabled: false
+    tension_fraction: 0.05
+    pad_timeconst_s: 0.004
+  stick_slip:                 # 10. random breakaway friction and rare slips
+    enabled: false
+    breakaway_spread: 0.1
+    slip_per_step: 0.002
+    slip_mm: 1.5
+  creep:                      # 11. tendon creep under load, servo hunting
+    enabled: false
+    rate_mm_per_min: 0.05
+    hunting_units: 0.0
+stepping:                     # settle: the project's; fixed: a 10 Hz loop that does not wait (the reference data's)
+  mode: settle
+  period_ms: 100.0
+  latency_ms: 30.0
+  servo_tau_ms: 100.0
 events: []                    # 6. scripted disturbances, e.g. configs/scenarios/bump.yaml

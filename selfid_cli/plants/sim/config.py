@@ -94,6 +94,20 @@ class NoiseConfig:
 
 
 @params
+class SteppingConfig:
+    """How a step ends. ``settle`` (the project's): the hand settles after every action (at rest,
+    or as the hardware profile's step_end says). ``fixed``: a fixed-rate command loop that does
+    not wait for the hand -- each action gets one period, the servos following their targets
+    after a latency with a first-order lag -- as the reference real-hand data was recorded
+    (docs/sim.md, "Stepping like the reference data"); used for calibration."""
+
+    mode: Literal["settle", "fixed"] = param(default="settle", help="settle: wait for the hand after each action; fixed: one period per action")
+    period_ms: float = param(default=100.0, help="fixed: the command loop's period, ms (the reference data: about 100-110)", gt=0)
+    latency_ms: float = param(default=30.0, help="fixed: command to servo motion (bus, servo loop), ms", ge=0)
+    servo_tau_ms: float = param(default=100.0, help="fixed: the servos' first-order response time under load, ms", ge=0)
+
+
+@params
 class SimConfig:
     """configs/sim.yaml."""
 
@@ -106,13 +120,14 @@ class SimConfig:
         default="ideal", help="ideal: the hand as designed; hardware: with the real hand's difficulties (effects)")
     effects: Effects = param(default_factory=Effects, help="the hardware profile's effects, each with its switch")
     events: tuple[Event, ...] = param(default=(), help="scripted disturbances (bumps, friction or spring changes) at given steps")
+    stepping: SteppingConfig = param(default_factory=SteppingConfig, help="how a step ends: settle (the project's) or a fixed-rate loop")
 
     def __post_init__(self) -> None:
         if self.hand.palm_y_mm >= self.hand.grasp_y_mm:
             raise ParamError("hand", "palm_y_mm must be below grasp_y_mm")
 
     def on(self, effect: str) -> bool:
-        """Does ``effect`` (camera, calibration, servo, friction, regrasp, step_end) apply in this run?"""
+        """Does ``effect`` (a field of ``Effects``: camera, ..., step_end, sensing, ..., creep) apply in this run?"""
         return self.profile == "hardware" and getattr(self.effects, effect).enabled
 
 

@@ -48,11 +48,11 @@ def _shape_geom(shape: ShapeConfig, index: int, mass: float, rgba: str) -> tuple
     return asset, f'<geom {common} type="mesh" mesh="objmesh{index}"/>'
 
 
-def _friction(value: float) -> str:
+def _friction(value: float, always: bool = False) -> str:
     # MuJoCo's friction loss is a soft constraint: with its default impedance a loaded joint
     # creeps on at ~1e-2 rad/s and a step never settles; a near-hard impedance stops the creep
     # (velocities below the settle threshold within ~250 physics steps)
-    if value <= 0:
+    if value <= 0 and not always:  # always: set at run time (effect 9, friction from tension)
         return ""
     return f' frictionloss="{_f(value)}" solreffriction="0.002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"'
 
@@ -60,16 +60,18 @@ def _friction(value: float) -> str:
 
 def _finger(cfg: SimConfig, name: str, x_mm: float, axis_sign: int, mult: int, joint_friction_Nm: float = 0.0) -> str:
     f = cfg.hand.finger
+    # effect 9: compliant pads (a softer contact); else the default's
+    pad = (f' solref="{_f(cfg.effects.tension_friction.pad_timeconst_s)} 1.0"' if cfg.on("tension_friction") else "")
     L1, L2, r = f.proximal_length_mm / 1000, f.distal_length_mm / 1000, f.link_radius_mm / 1000
     joint = (f'axis="0 0 {axis_sign}" springref="{_f(f.spring_rest_rad)}" range="0 {_f(f.joint_max_rad)}" '
              f'armature="1e-5"{_friction(joint_friction_Nm * mult)}')
     return f"""
     <body name="{name}1" pos="{_f(x_mm / 1000)} 0 0">
       <joint name="{name}1" {joint} stiffness="{_f(f.spring_proximal_Nm_per_rad * mult)}" damping="{_f(f.joint_damping_Nms_per_rad * mult)}"/>
-      <geom name="{name}1g" type="capsule" fromto="0 0 0 0 {_f(L1)} 0" size="{_f(r)}" mass="0.012" rgba=".3 .3 .3 1"/>
+      <geom name="{name}1g" type="capsule" fromto="0 0 0 0 {_f(L1)} 0" size="{_f(r)}" mass="0.012" rgba=".3 .3 .3 1"{pad}/>
       <body name="{name}2" pos="0 {_f(L1)} 0">
         <joint name="{name}2" {joint} stiffness="{_f(f.spring_distal_Nm_per_rad * mult)}" damping="{_f(f.joint_damping_Nms_per_rad * mult)}"/>
-        <geom name="{name}2g" type="capsule" fromto="0 0 0 0 {_f(L2)} 0" size="{_f(r)}" mass="0.008" rgba=".2 .2 .6 1"/>
+        <geom name="{name}2g" type="capsule" fromto="0 0 0 0 {_f(L2)} 0" size="{_f(r)}" mass="0.008" rgba=".2 .2 .6 1"{pad}/>
       </body>
     </body>"""
 
@@ -98,6 +100,7 @@ def build_mjcf(cfg: SimConfig, obj: ObjectConfig, placement: tuple[float, float,
     palm_half = max(half - f.link_radius_mm - 3.0, 1.0) / 1000
     fr = cfg.effects.friction
     tendon_N, joint_Nm = (fr.tendon_N, fr.joint_Nm) if cfg.on("friction") else (0.0, 0.0)
+    tension = cfg.on("tension_friction")
     dx, dy, angle = placement
     pose = f'pos="{_f(dx / 1000)} {_f(place_y + dy / 1000)} 0"' if (dx, dy) != (0.0, 0.0) else f'pos="0 {_f(place_y)} 0"'
     if angle != 0.0:
@@ -129,8 +132,8 @@ def build_mjcf(cfg: SimConfig, obj: ObjectConfig, placement: tuple[float, float,
   </contact>
   <equality><weld name="hand_in" body1="object"/></equality>
   <tendon>
-    <fixed name="tendonA"{_friction(tendon_N * mult)}><joint joint="A1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="A2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
-    <fixed name="tendonB"{_friction(tendon_N)}><joint joint="B1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="B2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
+    <fixed name="tendonA"{_friction(tendon_N * mult, tension)}><joint joint="A1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="A2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
+    <fixed name="tendonB"{_friction(tendon_N, tension)}><joint joint="B1" coef="{_f(f.pulley_proximal_mm / 1000)}"/><joint joint="B2" coef="{_f(f.pulley_distal_mm / 1000)}"/></fixed>
   </tendon>
   <actuator>
     <position name="servoA" tendon="tendonA" kp="{_f(kp_a)}" dampratio="1" forcelimited="true"

@@ -30,6 +30,7 @@ from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 from selfid_cli.plants.sim.mjcf import build_mjcf
 from selfid_cli.plants.sim.objects import ObjectConfig
 from selfid_cli.plants.sim.profile import EFFECT_NAMES, Event
+from selfid_cli.plants.sim.realism import Realism, RealismState
 from selfid_cli.plants.sim.servo import ServoPlay
 
 if TYPE_CHECKING:  # the camera (and the tag tracker it runs) is imported only by a plant that has one
@@ -46,6 +47,7 @@ class SimState:
     targets: np.ndarray
     spools: np.ndarray | None
     steps: int
+    realism: RealismState | None = None
 
 
 class SimPlant(PlantBase):
@@ -92,6 +94,9 @@ class SimPlant(PlantBase):
         self._events: dict[int, list[Event]] = {}
         for ev in cfg.events:
             self._events.setdefault(ev.at_step, []).append(ev)
+        # effects 8-11 and fixed stepping: their own stream, spawned only when they apply
+        self._real = Realism(cfg, self.model, self._obj_body, np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 0x2EA1))) if Realism.applies(cfg) else None
+        self._spool_goal = np.zeros(2)
         self._play = (ServoPlay(cfg.effects.servo.backlash_units, cfg.effects.servo.deadband_units)
                       if cfg.on("servo") else None)
         self.grasp_reused = False  # was the start grasp copied from this process's memo (grasp.py)?
@@ -119,6 +124,8 @@ class SimPlant(PlantBase):
             t = np.round(t / act.units_per_tick) * act.units_per_tick
         if self._play is not None:  # where the spools end up: behind their targets on reversals
             t = self._play(t)
+        if self._real is not None:  # the tendons' creep; fixed stepping moves the spools there itself
+            t = self._spool_goal = t - self._real.spool_offset()
         self.data.ctrl[:] = t * act.mm_per_unit / 1000.0
 
     def _settle(self, cap: int | None = None) -> int:
@@ -276,6 +283,8 @@ class SimPlant(PlantBase):
             z = self._camera.measure(self.pom_world(), self.object_yaw())
         else:
             z = z_true + self._rng.normal(0.0, self.cfg.noise.pom_std_mm, size=3)
+        if self._real is not None:
+            z = self._real.sense(z)
         return Observation(z=z, z_true=z_true, targets=self._targets.copy())
 
     def execute(self, u: np.ndarray) -> Observation:
@@ -285,17 +294,40 @@ class SimPlant(PlantBase):
         new = np.clip(self._targets + u, self._lower, self._upper)
         applied = new - self._targets
         self._targets = new
-        self._apply_targets()
-        if self.cfg.on("step_end"):
-            self._settle_as_the_hand(applied)
+        if self._real is not None:
+            happened_real = self._step_real(applied)
         else:
-            self._settle()
+            self._apply_targets()
+            if self.cfg.on("step_end"):
+                self._settle_as_the_hand(applied)
+            else:
+                self._settle()
+            happened_real = ()
         self._steps += 1
-        happened = tuple(self._apply_event(ev) for ev in self._events.get(self._steps, ()))
+        happened = happened_real + tuple(self._apply_event(ev) for ev in self._events.get(self._steps, ()))
         self._check_grasp()
         self._check_margin()
         obs = self.observe()
         return dataclasses.replace(obs, requested=u, applied=applied, events=happened)
+
+    def _step_real(self, applied: np.ndarray) -> tuple[str, ...]:
+        """A step with effects 8-11 or fixed stepping (realism.py)."""
+        real, fixed, m = self._real, self.cfg.stepping.mode == "fixed", self.model
+        assert real is not None
+        before = self.pom_world().copy()
+        real.before_step(self.data)
+        self._apply_targets()
+        if fixed:
+            self.last_settle_steps = real.run_fixed(self.data, self._spool_goal, self.cfg.actuator.mm_per_unit)
+        elif self.cfg.on("step_end"):
+            self._settle_as_the_hand(applied)
+        else:
+            self._settle()
+        slip = real.after_step(self.data, self.last_settle_steps * self.cfg.physics.timestep_s, self.pom_world() - before,
+                               (m.joint("obj_x").qposadr[0], m.joint("obj_y").qposadr[0]))
+        if slip is not None and not fixed:
+            self._settle(cap=5 * self.cfg.physics.max_settle_steps)  # the hand catches it
+        return () if slip is None else (f"after action {self._steps + 1}: {slip}",)
 
     def _apply_event(self, ev: Event) -> str:
         """A scripted disturbance, then the hand settles (sim.events); returns what it was."""
@@ -352,7 +384,8 @@ class SimPlant(PlantBase):
         d = mujoco.MjData(self.model)
         mujoco.mj_copyData(d, self.model, self.data)
         spools = None if self._play is None or self._play.y is None else self._play.y.copy()
-        return SimState(d, self._targets.copy(), spools, self._steps)
+        return SimState(d, self._targets.copy(), spools, self._steps,
+                        None if self._real is None else self._real.snapshot())
 
     def restore(self, state: SimState) -> None:
         mujoco.mj_copyData(self.data, self.model, state.data)
@@ -360,3 +393,5 @@ class SimPlant(PlantBase):
         if self._play is not None:
             self._play.y = None if state.spools is None else state.spools.copy()
         self._steps = state.steps
+        if self._real is not None and state.realism is not None:
+            self._real.restore(state.realism)

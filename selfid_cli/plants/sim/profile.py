@@ -98,6 +98,54 @@ class StepEndEffect:
 
 
 @params
+class SensingEffect:
+    """8. Sensing noise as a real tracker gives it, added to the camera's POM: white noise per
+    observation (motion blur, rolling shutter, flicker, the tag's print: what the rendered camera
+    lacks) and a part that wanders from step to step (vibration of the mount, slow light
+    changes), an AR(1) process with the given correlation time."""
+
+    enabled: bool = param(default=False, help="add a real camera's sensing noise to the POM (off in the hardware profile)")
+    white_mm: float = param(default=0.03, help="white noise per axis, standard deviation, mm (real tracking at rest: 0.02-0.04)", ge=0)
+    wander_mm: float = param(default=0.0, help="the wandering part's standard deviation per axis, mm", ge=0)
+    wander_steps: float = param(default=10.0, help="its correlation time, steps", gt=0)
+
+
+@params
+class TensionFrictionEffect:
+    """9. Hysteresis that partly returns: friction along the tendon that grows with its tension
+    (the capstan effect over the routing pins and pulleys: friction = (e^(mu theta) - 1) x
+    tension), and compliant finger pads (softer contacts) that store and give back part of a
+    motion; together they replace the fixed friction's all-or-nothing stick."""
+
+    enabled: bool = param(default=False, help="tendon friction grows with tension; softer pads (off in the hardware profile)")
+    tension_fraction: float = param(
+        default=0.05, help="tendon friction per newton of tension (capstan e^(mu theta) - 1, lumped), N/N", ge=0, le=1)
+    pad_timeconst_s: float = param(default=0.004, help="finger pads' contact time constant (MuJoCo solref; 0.004 is the ideal hand's), s", gt=0)
+
+
+@params
+class StickSlipEffect:
+    """10. Stick-slip: the contacts' breakaway friction varies from step to step (random), and
+    rarely the object slips: it jumps along the pads, the way it last moved along them, and the
+    grasp catches it where it lands."""
+
+    enabled: bool = param(default=False, help="random breakaway friction and rare slips (off in the hardware profile)")
+    breakaway_spread: float = param(default=0.1, help="the object's friction coefficient, log-normal spread per step", ge=0)
+    slip_per_step: float = param(default=0.002, help="probability of a slip per step", ge=0, le=1)
+    slip_mm: float = param(default=1.5, help="mean length of a slip (exponential), mm", ge=0)
+
+
+@params
+class CreepEffect:
+    """11. Creep and drift: the tendon line and the pads creep under load, so a held control's
+    fingers slowly give way (load-proportional), and the servos hunt by a tick or so."""
+
+    enabled: bool = param(default=False, help="tendons creep under load; servos hunt (off in the hardware profile)")
+    rate_mm_per_min: float = param(default=0.05, help="tendon creep at 30 N of tension, mm of tendon per minute", ge=0)
+    hunting_units: float = param(default=0.0, help="random walk of the spools per step, standard deviation, action units", ge=0)
+
+
+@params
 class Effects:
     """The effects of the hardware profile (each applies only with ``sim.profile: hardware``)."""
 
@@ -107,6 +155,10 @@ class Effects:
     friction: FrictionEffect = param(default_factory=FrictionEffect, help="4. tendon and joint friction")
     regrasp: RegraspEffect = param(default_factory=RegraspEffect, help="5. a new grasp each run")
     step_end: StepEndEffect = param(default_factory=StepEndEffect, help="7. a step ends as on the hand: the servos stop, the camera looks")
+    sensing: SensingEffect = param(default_factory=SensingEffect, help="8. a real camera's sensing noise")
+    tension_friction: TensionFrictionEffect = param(default_factory=TensionFrictionEffect, help="9. friction growing with tension, soft pads")
+    stick_slip: StickSlipEffect = param(default_factory=StickSlipEffect, help="10. random breakaway and rare slips")
+    creep: CreepEffect = param(default_factory=CreepEffect, help="11. tendon creep and servo hunting")
 
 
 # the effects' names, in their order (effect 6, scripted events, is ``sim.events``, not a switch)
