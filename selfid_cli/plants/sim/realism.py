@@ -139,6 +139,8 @@ class Realism:
                             st.last_motion.copy(), dict(self.rng.bit_generator.state))
 
     def restore(self, saved: RealismState) -> None:
-        copy = {f.name: getattr(saved, f.name) for f in dataclasses.fields(saved)}
-        self.state = RealismState(**{k: v.copy() if isinstance(v, np.ndarray) else v for k, v in copy.items()})
+        def cp(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a.copy()
+        self.state = RealismState(saved.creep_units.copy(), cp(saved.spools), cp(saved.pending), saved.wander.copy(),
+                                  saved.last_motion.copy(), {})
         self.rng.bit_generator.state = saved.rng_state
