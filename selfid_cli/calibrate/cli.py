@@ -78,6 +78,9 @@ def characterize(out: str = typer.Option(..., "--out", help="The log to write (a
 
 
 def register(app: typer.Typer, hardware_app: typer.Typer) -> None:
-    """Add `hand-stats` and `hardware characterize` to the command line."""
+    """Add `hand-stats`, `calibrate` and `hardware characterize` to the command line."""
+    from selfid_cli.calibrate.calibrate_cli import calibrate
+
     app.command("hand-stats", short_help="How a hand responds to its controls, beside a real hand's.")(hand_stats)
+    app.command("calibrate", short_help="Fit the simulated hand to a real hand's statistics; write a profile.")(calibrate)
     hardware_app.command("characterize", short_help="A short scripted session for `hand-stats`.")(characterize)

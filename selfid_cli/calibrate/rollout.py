@@ -1,0 +1,90 @@
+"""Short simulated recordings made the way the reference real-hand data was recorded, for the
+calibration to compute the same statistics on.
+
+The reference plans (README of the reference data) hold one action for blocks of steps, each
+actuator's increment one of -1.5 ... 1.5 typical steps in halves, and now and then go out and back
+(21 steps, then as many back); a fixed 10 Hz loop steps the hand without waiting for it
+(``sim.stepping.mode: fixed``). ``plan`` draws such a plan, kept inside a box of targets around
+the start grasp so the hand keeps its grasp; ``record`` runs it on a simulated plant and returns
+the ``Series`` the statistics read. Everything is seeded.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from selfid_cli.calibrate.series import Series, concat
+from selfid_cli.core.plant import GraspWeak, PlantFault
+from selfid_cli.plants.sim.config import SimConfig
+from selfid_cli.plants.sim.objects import load_object
+from selfid_cli.plants.sim.plant import SimPlant
+
+# the simulated counterparts of the reference data's objects (30 mm cylinder, 20 mm square
+# prism, 40 x 20 mm ellipse): the shipped objects closest in shape
+OBJECTS = ("pill_bottle", "orange_cube", "apple")
+MEAN_BLOCK = 16.0      # held blocks: geometric, mean 16 (the reference's: quartiles 3-4.5, 11-12, 21-23 steps)
+OUT_BACK = 0.5         # share of blocks that go out and back (the reference's out-and-back legs: mostly 21 steps)
+LEG = 21               # ... each leg this many steps
+LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)  # each actuator's increment, typical steps (the reference's, but +-1.5)
+DIRECTIONS = np.array([(a, b) for a in LEVELS for b in LEVELS if (a, b) != (0.0, 0.0)])
+
+
+@dataclasses.dataclass(frozen=True)
+class Recording:
+    """How the calibration records the simulated hand."""
+
+    step_units: float = 0.75   # one typical step, action units (about 0.2 mm of motion: the reference's 0.18)
+    steps: int = 300           # per object
+    box_units: float = 12.0    # the targets stay within this of the start grasp's, each actuator
+    objects: tuple[str, ...] = OBJECTS
+    seed: int = 0
+
+
+def plan(rng: np.random.Generator, steps: int, box: float) -> np.ndarray:
+    """(steps, 2) controls in typical steps: held blocks of a direction of DIRECTIONS, of geometric
+    lengths of mean MEAN_BLOCK, or (a share OUT_BACK) out and back, LEG steps each way; a block
+    that would leave the box [-box, box]^2 of summed controls (typical steps) is turned around,
+    and ends early if it would leave it still."""
+    out: list[np.ndarray] = []
+    pos = np.zeros(2)
+    while len(out) < steps:
+        d = DIRECTIONS[rng.integers(len(DIRECTIONS))]
+        back = rng.random() < OUT_BACK
+        n = LEG if back else int(rng.geometric(1.0 / MEAN_BLOCK))
+        if np.any(np.abs(pos + n * d) > box):
+            d = -d
+        m = 0  # the steps of the block that stay in the box (a block at the edge ends early)
+        while m < n and np.all(np.abs(pos + d) <= box + 1e-9):
+            out.append(d)
+            pos = pos + d
+            m += 1
+        for _ in range(m if back else 0):
+            out.append(-d)
+            pos = pos - d
+    return np.array(out[:steps])
+
+
+def record(cfg: SimConfig, rec: Recording, name: str = "sim") -> Series:
+    """The plan run on each object under ``cfg`` with fixed stepping; one episode per object.
+    An episode that loses its grasp ends there ('lost')."""
+    cfg = dataclasses.replace(cfg, stepping=dataclasses.replace(cfg.stepping, mode="fixed"))
+    parts = []
+    seeds = np.random.SeedSequence(rec.seed).spawn(len(rec.objects))
+    for obj, ss in zip(rec.objects, seeds, strict=True):
+        plan_ss, plant_ss = ss.spawn(2)
+        v = plan(np.random.default_rng(plan_ss), rec.steps, rec.box_units / rec.step_units)
+        plant = SimPlant(cfg, load_object(obj), seed=plant_ss, session_seed=rec.seed)
+        z = [plant.observe().z[:2]]
+        end = "ok"
+        for u in v * rec.step_units:
+            try:
+                z.append(plant.execute(u).z[:2])
+            except PlantFault as exc:  # a weak grasp stops before the loss, as selfid's runs do
+                end = "stopped" if isinstance(exc, GraspWeak) else "lost"
+                break
+        n = len(z) - 1
+        t = np.arange(n) * cfg.stepping.period_ms / 1000.0
+        parts.append(Series.from_path(v[:n] * rec.step_units, np.array(z), t=t, ends={0: end}, name=obj))
+    return concat(parts, name=name)
