@@ -44,3 +44,19 @@ def test_spread_controls_sum_to_zero_span_the_plane_and_never_repeat(n):
         if n >= 3:
             assert np.linalg.matrix_rank(U, tol=1e-6) == 2
         assert all(not np.allclose(U[i], U[i + 1]) for i in range(n - 1))
+
+
+def test_a_tour_returns_the_targets_and_rarely_reverses_an_actuator():
+    from selfid_cli.core.exploration import random_controls, tour_controls
+    rng = np.random.default_rng(0)
+    us = tour_controls(rng, 16, 2.0, 2, pairs=4)
+    assert us.shape == (16, 2) and np.all(np.abs(us) <= 2.0)
+    sums = np.cumsum(us, axis=0)
+    assert np.allclose(sums[7], 0) and np.allclose(sums[15], 0)  # back after every set of 4 pairs
+
+    def reversals(u):
+        return int((np.sign(u[1:]) * np.sign(u[:-1]) < 0).sum())
+    mirrored = random_controls(np.random.default_rng(0), 16, 2.0, 2, mirrored=True)
+    assert reversals(us) <= 2 * 2 * 2 < reversals(mirrored)  # twice per actuator per tour, vs every step
+    assert tour_controls(np.random.default_rng(1), 7, 2.0, 2).shape == (7, 2)
+    assert np.array_equal(tour_controls(np.random.default_rng(5), 10, 1.0, 2), tour_controls(np.random.default_rng(5), 10, 1.0, 2))

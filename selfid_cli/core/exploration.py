@@ -88,3 +88,33 @@ def spread_controls(rng: np.random.Generator, n: int, l: float, C: int) -> np.nd
     out[0::2] = half[: len(out[0::2])]
     out[1::2] = -half[: len(out[1::2])]
     return out
+
+
+def tour_controls(rng: np.random.Generator, n: int, l: float, C: int, pairs: int = 4) -> np.ndarray:
+    """n controls uniform in [-l, l]^C in mirrored sets, each set ordered as a tour. (n, C).
+
+    The controls come in sets of ``pairs`` mirrored pairs (u, -u); each set is played in the order
+    of its controls' direction (C = 2: by angle; else by a random projection's sign-ordered
+    angle), so the actuator targets go once round a small closed polygon instead of stepping out
+    and straight back: each actuator reverses twice per set, not on every action. On a hand
+    whose friction and servos swallow the first motion after a reversal (the hardware
+    profile's dead zone), mirrored pairs lose every second action to it; a tour loses far
+    fewer. The targets return to where they were after every complete set (a last, shorter set
+    is still mirrored: an odd n ends with one unpaired u)."""
+    if n < 0:
+        raise ValueError("n must be >= 0")
+    if pairs < 1:
+        raise ValueError("pairs must be >= 1")
+    half = rng.uniform(-l, l, size=((n + 1) // 2, C))
+    basis = np.eye(C)[:, :2] if C >= 2 else np.c_[np.ones(C), np.zeros(C)]
+    out: list[np.ndarray] = []
+    for start in range(0, len(half), pairs):
+        chunk = half[start:start + pairs]
+        both = np.vstack([chunk, -chunk])
+        p = both @ basis
+        order = np.argsort(np.arctan2(p[:, 1], p[:, 0]), kind="stable")
+        out.extend(both[order])
+    if n % 2 == 1:  # drop one of the last set's mirrored halves: n in all
+        last = len(out) - 1
+        out.pop(last)
+    return np.array(out[:n]).reshape(n, C)

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from selfid_cli.core.controllers import ControllerParams, make_controller
-from selfid_cli.core.exploration import density_control, random_controls, spread_controls
+from selfid_cli.core.exploration import density_control, random_controls, spread_controls, tour_controls
 from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
 from selfid_cli.core.mpc import MPCParams
 from selfid_cli.core.online import LearningParams, OnlineLearner
@@ -44,9 +44,11 @@ class ExplorationParams:
     density_fraction: float = param(
         default=0.25, help="share of the initial actions chosen by Eq. 5: a = round(fraction * N), d = N - a (at least 2 random)", ge=0, le=1)
     mirrored: bool = param(default=True, help="random actions in pairs (u, -u) so the grasp never random-walks slack (paper: false)")
-    design: Literal["random", "spread"] = param(
-        default="random", help="the random initial actions: 'random' (uniform, the paper) or 'spread' (mirrored pairs whose "
-                               "directions are evenly spread: few actions span the control plane)")
+    design: Literal["random", "spread", "tour"] = param(
+        default="random", help="the random initial actions: 'random' (uniform, the paper), 'spread' (mirrored pairs whose "
+                               "directions are evenly spread: few actions span the control plane) or 'tour' (mirrored pairs "
+                               "in sets of tour_pairs, each set played in order of direction: the actuators rarely reverse)")
+    tour_pairs: int = param(default=4, help="design 'tour': mirrored pairs per tour (the targets go round and back)", ge=1)
     adapt: Literal["density", "random", "spread"] = param(
         default="spread", help="how adapting actions are chosen: 'density' (Eq. 5, the paper), 'random' (like the initial "
                                 "random actions) or 'spread' (mirrored pairs spread in direction: they cannot repeat or ratchet)")
@@ -230,8 +232,12 @@ class Runner:
         spread = ex.design == "spread"
         if phase == Phase.ADAPT and ex.adapt in ("random", "spread"):
             d, a, spread = a, 0, ex.adapt == "spread"
-        us = spread_controls(self.rng_explore, d, ex.l, C) if spread else \
-            random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored)
+        if spread:
+            us = spread_controls(self.rng_explore, d, ex.l, C)
+        elif ex.design == "tour" and phase != Phase.ADAPT:
+            us = tour_controls(self.rng_explore, d, ex.l, C, ex.tour_pairs)
+        else:
+            us = random_controls(self.rng_explore, d, ex.l, C, mirrored=ex.mirrored)
         for u in us:
             self._explore_one(u, phase)
         dims = self.params.model.pom_dims
