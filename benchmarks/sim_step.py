@@ -7,6 +7,7 @@ same run on the same states: the same settle rule with one Python call per physi
 chunking), as a first implementation would write it, with the ideal profile's observation.
 
     .venv/bin/python benchmarks/sim_step.py [--steps 300] [--objects a,b] [--profile ideal|hardware]
+        [--config configs/profiles/realhand.yaml]   # any profile file (its sim settings)
 """
 
 from __future__ import annotations
@@ -44,9 +45,15 @@ def main() -> None:
     ap.add_argument("--l", type=float, default=2.0, help="exploration range l (action units)")
     ap.add_argument("--objects", default=",".join(OBJECTS))
     ap.add_argument("--profile", choices=("ideal", "hardware"), default="ideal")
+    ap.add_argument("--config", default=None, help="a profile file: its sim settings (instead of --profile)")
     args = ap.parse_args()
-    cfg = dataclasses.replace(load_sim_config(), profile=args.profile)
-    print(f"profile {args.profile}")
+    if args.config:
+        from selfid_cli.config.run import load_run_config
+        cfg = load_run_config(args.config).plant
+        print(f"config {args.config} (profile {cfg.profile}, stepping {cfg.stepping.mode})")
+    else:
+        cfg = dataclasses.replace(load_sim_config(), profile=args.profile)
+        print(f"profile {args.profile}")
     print(f"{'object':15s} {'median ms':>9s} {'p90 ms':>7s} {'max ms':>7s} {'phys steps':>10s} "
           f"{'us/mj_step':>10s} {'baseline ms':>11s} {'ratio':>6s}")
     all_t = []
