@@ -59,10 +59,14 @@ def test_tendon_friction_grows_with_tension(base):
 
 def test_a_slip_moves_the_object_along_the_pads_and_is_reported(base):
     cfg = hw(base, "stick_slip", stick_slip={"slip_per_step": 1.0, "slip_mm": 1.5, "breakaway_spread": 0.0})
-    p, q = plant(cfg), plant(hw(base))
-    op, oq = p.execute(np.zeros(2)), q.execute(np.zeros(2))
-    assert op.events and op.events[0].startswith("after action 1: slip of")
-    assert abs(p.pom_world()[1] - q.pom_world()[1]) > 0.05 and oq.events == ()
+    for seed in range(3):
+        p, q = plant(cfg, seed=seed), plant(hw(base), seed=seed)
+        op, oq = p.execute(np.zeros(2)), q.execute(np.zeros(2))
+        assert op.events and op.events[0].startswith("during action 1: slip of") and oq.events == ()
+        length = float(op.events[0].split("slip of ")[1].split()[0])
+        moved = p.pom_world()[:2] - q.pom_world()[:2]
+        # along the pads, and the grasp catches it about where it lands
+        assert abs(moved[1]) == pytest.approx(length, rel=0.2, abs=0.01) and abs(moved[0]) < 0.2 * abs(moved[1]) + 0.01
 
 
 def test_random_breakaway_changes_the_objects_friction_per_step(base):

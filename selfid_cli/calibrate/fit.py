@@ -12,7 +12,8 @@ objects, under the reference data's fixed 10 Hz stepping) and compares the stati
 2. the dynamics -- the friction's growth with tension, the servos' latency and lag -- against the
    reversal and return statistics (``FITTED``), by Nelder-Mead in the unit cube of their ranges
    (a few dozen evaluations);
-3. the scales once more, and a final evaluation whose residuals the profile file records.
+3. the noise and the slip rate once more (the typical step stays: the dynamics were fitted with
+   it), and a final evaluation whose residuals the profile file records.
 """
 
 from __future__ import annotations
@@ -118,8 +119,9 @@ def calibrate(cfg: SimConfig, targets: dict[str, float], rec: Recording = Record
     def clip(k: str, v: float) -> float:
         return float(np.clip(v, PARAMETERS[k].low, PARAMETERS[k].high))
 
-    def rescale(stats: dict[str, float]) -> None:
-        for k, stat in SCALES.items():
+    def rescale(stats: dict[str, float], keys: tuple[str, ...] = tuple(SCALES)) -> None:
+        for k in keys:
+            stat = SCALES[k]
             sim, real = stats.get(stat, math.nan), targets.get(stat, math.nan)
             if not (math.isfinite(sim) and math.isfinite(real)):
                 continue
@@ -149,7 +151,7 @@ def calibrate(cfg: SimConfig, targets: dict[str, float], rec: Recording = Record
         res = minimize(objective, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(names),
                        options={"maxfev": max_evals, "xatol": 0.02, "fatol": 1e-3, "initial_simplex": _simplex(x0)})
         values.update({k: clip(k, lo[i] + span[i] * res.x[i]) for i, k in enumerate(names)})
-    rescale(evaluate(values))
+    rescale(evaluate(values), ("white_mm", "slip_per_step"))  # the step stays: the dynamics were fitted with it
     final = evaluate(values)
     out = base
     for k, v in values.items():

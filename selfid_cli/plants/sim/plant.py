@@ -315,7 +315,7 @@ class SimPlant(PlantBase):
         real, fixed, m = self._real, self.cfg.stepping.mode == "fixed", self.model
         assert real is not None
         before = self.pom_world().copy()
-        real.before_step(self.data)
+        slip = real.before_step(self.data, m.joint("obj_y").qposadr[0])
         self._apply_targets()
         if fixed:
             self.last_settle_steps = real.run_fixed(self.data, self._spool_goal, self.cfg.actuator.mm_per_unit)
@@ -323,11 +323,8 @@ class SimPlant(PlantBase):
             self._settle_as_the_hand(applied)
         else:
             self._settle()
-        slip = real.after_step(self.data, self.last_settle_steps * self.cfg.physics.timestep_s, self.pom_world() - before,
-                               (m.joint("obj_x").qposadr[0], m.joint("obj_y").qposadr[0]))
-        if slip is not None and not fixed:
-            self._settle(cap=5 * self.cfg.physics.max_settle_steps)  # the hand catches it
-        return () if slip is None else (f"after action {self._steps + 1}: {slip}",)
+        real.after_step(self.data, self.last_settle_steps * self.cfg.physics.timestep_s, self.pom_world() - before)
+        return () if slip is None else (f"during action {self._steps + 1}: {slip}",)
 
     def _apply_event(self, ev: Event) -> str:
         """A scripted disturbance, then the hand settles (sim.events); returns what it was."""

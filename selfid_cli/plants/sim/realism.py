@@ -64,14 +64,27 @@ class Realism:
         """Action units to take off the spools' targets: the tendons' creep."""
         return self.state.creep_units
 
-    def before_step(self, data: mujoco.MjData) -> None:
-        cfg, m = self.cfg, self.model
+    def before_step(self, data: mujoco.MjData, y_adr: int) -> str | None:
+        """Friction from tension, a breakaway drawn, and maybe a slip at the step's start (the
+        step's physics then catches the object); returns what slipped."""
+        cfg, m, st = self.cfg, self.model, self.state
         if cfg.on("tension_friction"):
             frac = cfg.effects.tension_friction.tension_fraction
             m.tendon_frictionloss[:] = self._tendon_fl0 + frac * np.abs(data.actuator_force)
         if cfg.on("stick_slip") and cfg.effects.stick_slip.breakaway_spread > 0:
             s = cfg.effects.stick_slip.breakaway_spread
             m.geom_friction[self._obj_geoms, 0] = self._mu0 * math.exp(s * float(self.rng.standard_normal()))
+        if cfg.on("stick_slip"):
+            ss = cfg.effects.stick_slip
+            if self.rng.random() < ss.slip_per_step and ss.slip_mm > 0:
+                # along the pads (the world's y: across them the springs would push it back), the
+                # way the object last moved along them (else either way)
+                way = float(np.sign(st.last_motion[1])) or float(self.rng.choice((-1.0, 1.0)))
+                length = float(self.rng.exponential(ss.slip_mm))
+                data.qpos[y_adr] += way * length / 1000.0
+                mujoco.mj_forward(m, data)
+                return f"slip of {length:.2f} mm"
+        return None
 
     # -- the physics of a step in the fixed regime ---------------------------------------------
     def run_fixed(self, data: mujoco.MjData, ctrl_units: np.ndarray, mm_per_unit: float) -> int:
@@ -97,9 +110,8 @@ class Realism:
         return n
 
     # -- after the physics of a step -----------------------------------------------------------
-    def after_step(self, data: mujoco.MjData, duration_s: float, moved_mm: np.ndarray,
-                   qpos_adr: tuple[int, int]) -> str | None:
-        """Creep, hunting and a slip once the step's physics is done; returns what slipped."""
+    def after_step(self, data: mujoco.MjData, duration_s: float, moved_mm: np.ndarray) -> None:
+        """Creep and hunting once the step's physics is done; the motion a slip follows."""
         cfg, st = self.cfg, self.state
         if np.linalg.norm(moved_mm[:2]) > 1e-6:
             st.last_motion = moved_mm.copy()
@@ -109,17 +121,6 @@ class Realism:
             st.creep_units = st.creep_units + mm / cfg.actuator.mm_per_unit
             if cr.hunting_units > 0:
                 st.creep_units = st.creep_units + cr.hunting_units * self.rng.standard_normal(2)
-        if cfg.on("stick_slip"):
-            ss = cfg.effects.stick_slip
-            if self.rng.random() < ss.slip_per_step and ss.slip_mm > 0:
-                # along the pads (the world's y: across them the springs would push it back), the
-                # way the object last moved along them (else either way)
-                way = float(np.sign(st.last_motion[1])) or float(self.rng.choice((-1.0, 1.0)))
-                length = float(self.rng.exponential(ss.slip_mm))
-                data.qpos[qpos_adr[1]] += way * length / 1000.0
-                mujoco.mj_forward(self.model, data)
-                return f"slip of {length:.2f} mm"
-        return None
 
     def sense(self, z: np.ndarray) -> np.ndarray:
         """The measured POM with a real camera's noise added (effect 8)."""
