@@ -95,3 +95,24 @@ def test_bad_input_is_one_line_and_nothing_is_written(tmp_path, cli):
     bad.write_text("{not json")
     code, _, err = cli("calibrate", "--targets", bad, "--out", tmp_path / "q.yaml")
     assert code == 2 and "t.json" in err and not (tmp_path / "q.yaml").exists()
+
+
+def test_a_characterize_log_of_a_known_hand_calibrates_back_to_its_noise(tmp_path, cli):
+    """The user's path: `hardware characterize` (here on the simulator, a hand of known sensing
+    noise), then `calibrate LOG`: the script is replayed on the simulated hand, stepped as selfid
+    steps one, and the noise comes back."""
+    hand = ("sim:\n  profile: hardware\n  noise: {pom_std_mm: 0.0}\n  effects:\n"
+            "    camera: {enabled: false}\n    calibration: {enabled: false}\n"
+            "    sensing: {enabled: true, white_mm: %s}\n")
+    (tmp_path / "known.yaml").write_text(hand % "0.05")
+    (tmp_path / "start.yaml").write_text(hand % "0.01")
+    log = tmp_path / "char.mcap"
+    code, _, err = cli("hardware", "characterize", "--backend", "sim", "--config", tmp_path / "known.yaml",
+                       "--out", log, "-q")
+    assert code == 0, err
+    out = tmp_path / "mine.yaml"
+    code, text, err = cli("calibrate", log, "--config", tmp_path / "start.yaml", "--evals", 4, "--out", out, "-q")
+    assert code == 0, err
+    cfg = load_run_config(str(out)).plant
+    assert cfg.effects.sensing.white_mm == pytest.approx(0.05, rel=0.2)
+    assert "latency_ms" not in text.split("sim:")[0]  # a settled step has no latency to fit

@@ -7,6 +7,12 @@ hardware characterize` log; the median of its objects), or a JSON file `selfid h
 configs/profiles/realhand_start.yaml: the hardware profile with the physics' starting values)
 and writes the profile file ``--out``: the starting point's settings with the fitted
 magnitudes, every other setting as shipped, usable with ``--config`` on any command.
+
+Like with like: the reference's (and a JSON file's) statistics are matched by recordings of plans
+like the reference's under its fixed 10 Hz stepping, fitting the servos' latency and lag too; a
+user's logs (from `selfid hardware characterize`) by replaying that command's script on the
+simulated hand, stepped as selfid steps a real one (settled), fitting the friction, the noise
+and the slip rate (a settled step shows no latency or lag to fit).
 """
 
 from __future__ import annotations
@@ -23,7 +29,8 @@ from selfid_cli.errors import UserError
 
 
 def targets_from(runs: list[str], reference: str | None, targets: str | None) -> tuple[dict[str, float], str]:
-    """({statistic: value}, what they are) from exactly one of the three sources."""
+    """({statistic: value}, what they are) from exactly one of the three sources. What they are
+    starts with 'the reference data' for the reference's (recorded like it: fixed 10 Hz plans)."""
     from selfid_cli.calibrate import handstats
 
     given = [n for n, v in (("RUNS", runs), ("--reference", reference), ("--targets", targets)) if v]
@@ -113,7 +120,15 @@ def calibrate(runs: list[str] = typer.Argument(None, help="Logs of the hand to m
         raise UserError(f"--config {config}: calibrate fits the simulated hand (backend sim)")
     con = Console(stderr=True, highlight=False, soft_wrap=True)
     progress = (lambda m: None) if quiet else (lambda m: con.print(m, markup=False))
-    result = fit_mod.calibrate(start, goal, Recording(steps=steps, seed=seed), max_evals=evals, progress=progress)
+    fit: tuple[str, ...]
+    scales: tuple[str, ...]
+    if what.startswith("the reference data") or targets is not None:  # a hand stepped at 10 Hz on long plans
+        rec, fit, scales = Recording(steps=steps, seed=seed), fit_mod.DYNAMICS, tuple(fit_mod.SCALES)
+    else:  # a hand recorded by `selfid hardware characterize`: its script, stepped as selfid steps it
+        # on the default object (a user's mug has no simulated twin; the statistics are per typical step)
+        rec = Recording(seed=seed, script="characterize", step_units=1.0, objects=("orange_cube",))
+        fit, scales = ("tension_fraction",), ("white_mm", "slip_per_step")
+    result = fit_mod.calibrate(start, goal, rec, fit=fit, max_evals=evals, progress=progress, scales=scales)
     command = "selfid calibrate " + " ".join([*(runs or []), *(["--reference", reference] if reference else []),
                                               *(["--targets", targets] if targets else []), "--config", config,
                                               "--steps", str(steps), "--evals", str(evals), "--seed", str(seed)])

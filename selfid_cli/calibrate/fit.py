@@ -100,12 +100,15 @@ class Fit:
 
 
 def calibrate(cfg: SimConfig, targets: dict[str, float], rec: Recording = Recording(), fit: tuple[str, ...] = DYNAMICS,
-              max_evals: int = 40, progress: Callable[[str], None] = lambda _m: None) -> Fit:
-    """Fit ``fit`` (names of DYNAMICS) and the scales to ``targets`` ({statistic: value})."""
+              max_evals: int = 40, progress: Callable[[str], None] = lambda _m: None,
+              scales: tuple[str, ...] = tuple(SCALES)) -> Fit:
+    """Fit ``fit`` (names of DYNAMICS) and ``scales`` (names of SCALES) to ``targets``
+    ({statistic: value})."""
     from scipy.optimize import minimize
 
     base = start_config(cfg)
-    values = {k: (rec.step_units if k == "step_units" else get(base, p.path)) for k, p in PARAMETERS.items()}
+    values = {k: (rec.step_units if k == "step_units" else get(base, p.path)) for k, p in PARAMETERS.items()
+              if k in fit or k in scales}
     count = [0]
 
     def evaluate(vals: dict[str, float]) -> dict[str, float]:
@@ -114,13 +117,13 @@ def calibrate(cfg: SimConfig, targets: dict[str, float], rec: Recording = Record
             if k != "step_units":
                 c = put(c, PARAMETERS[k].path, v)
         count[0] += 1
-        return hand_stats(record(c, dataclasses.replace(rec, step_units=vals["step_units"])))
+        return hand_stats(record(c, dataclasses.replace(rec, step_units=vals.get("step_units", rec.step_units))))
 
     def clip(k: str, v: float) -> float:
         return float(np.clip(v, PARAMETERS[k].low, PARAMETERS[k].high))
 
-    def rescale(stats: dict[str, float], keys: tuple[str, ...] = tuple(SCALES)) -> None:
-        for k in keys:
+    def rescale(stats: dict[str, float], keys: tuple[str, ...] = scales) -> None:
+        for k in (k for k in keys if k in scales):
             stat = SCALES[k]
             sim, real = stats.get(stat, math.nan), targets.get(stat, math.nan)
             if not (math.isfinite(sim) and math.isfinite(real)):

@@ -40,6 +40,10 @@ class Recording:
     box_units: float = 12.0    # the targets stay within this of the start grasp's, each actuator
     objects: tuple[str, ...] = OBJECTS
     seed: int = 0
+    # 'reference': plans like the reference data's, under its fixed 10 Hz stepping; 'characterize':
+    # the script of `selfid hardware characterize` in action units (step_units 1), stepped as the
+    # configuration says (a user's hand, recorded by selfid's hardware backend)
+    script: str = "reference"
 
 
 def plan(rng: np.random.Generator, steps: int, box: float) -> np.ndarray:
@@ -67,14 +71,18 @@ def plan(rng: np.random.Generator, steps: int, box: float) -> np.ndarray:
 
 
 def record(cfg: SimConfig, rec: Recording, name: str = "sim") -> Series:
-    """The plan run on each object under ``cfg`` with fixed stepping; one episode per object.
-    An episode that loses its grasp ends there ('lost')."""
-    cfg = dataclasses.replace(cfg, stepping=dataclasses.replace(cfg.stepping, mode="fixed"))
+    """The plan run on each object under ``cfg`` (see ``Recording.script``); one episode per
+    object. An episode that loses its grasp ends there ('lost')."""
+    from selfid_cli.calibrate.characterize import script
+
+    if rec.script == "reference":
+        cfg = dataclasses.replace(cfg, stepping=dataclasses.replace(cfg.stepping, mode="fixed"))
     parts = []
     seeds = np.random.SeedSequence(rec.seed).spawn(len(rec.objects))
     for obj, ss in zip(rec.objects, seeds, strict=True):
         plan_ss, plant_ss = ss.spawn(2)
-        v = plan(np.random.default_rng(plan_ss), rec.steps, rec.box_units / rec.step_units)
+        v = (plan(np.random.default_rng(plan_ss), rec.steps, rec.box_units / rec.step_units) if rec.script == "reference"
+             else np.array([st.u for st in script(2)]))
         plant = SimPlant(cfg, load_object(obj), seed=plant_ss, session_seed=rec.seed)
         z = [plant.observe().z[:2]]
         end = "ok"
@@ -85,6 +93,6 @@ def record(cfg: SimConfig, rec: Recording, name: str = "sim") -> Series:
                 end = "stopped" if isinstance(exc, GraspWeak) else "lost"
                 break
         n = len(z) - 1
-        t = np.arange(n) * cfg.stepping.period_ms / 1000.0
+        t = np.arange(n) * cfg.stepping.period_ms / 1000.0 if cfg.stepping.mode == "fixed" else None
         parts.append(Series.from_path(v[:n] * rec.step_units, np.array(z), t=t, ends={0: end}, name=obj))
     return concat(parts, name=name)
