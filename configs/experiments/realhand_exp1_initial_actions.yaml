@@ -1,6 +1,6 @@
 # On the calibrated simulated hand (configs/profiles/realhand.yaml, docs/sim.md, "Calibration").
 # The paper's Sec. VI-B (Fig. 9), reduced to what ran in the time of issue 22: 10, 20, 30 initial
-# exploratory actions x 5 objects x 4 trajectories x 2 repeats, sigma = 0.1, both variants (120
+# exploratory actions x 5 objects x 4 trajectories x 1 repeat, sigma = 0.1, both variants (60
 # traces a variant). The full grid is configs/experiments/hw_exp1_initial_actions.yaml with this
 # config (15 and 25 initial actions as well, 5 repeats).
 name: realhand_exp1_initial_actions
@@ -14,4 +14,4 @@ grid:
   trajectory: [triangle, square, pi, spiral]
   initial: [10, 20, 30]
   sigma: [0.1]
-  repeats: 2
+  repeats: 1
