@@ -32,6 +32,7 @@ def test_the_plan_holds_blocks_goes_out_and_back_and_stays_in_its_box():
     assert reversals  # and some go back
 
 
+@pytest.mark.slow
 def test_a_recording_with_known_magnitudes_calibrates_back_to_them():
     known = {"latency_ms": 60.0, "servo_tau_ms": 60.0, "white_mm": 0.04}
     true_cfg = fit_mod.start_config(_start())
@@ -52,6 +53,7 @@ def test_a_recording_with_known_magnitudes_calibrates_back_to_them():
     assert got.evaluations <= 40
 
 
+@pytest.mark.slow
 def test_every_fitted_magnitude_stays_in_its_range(monkeypatch):
     # targets no hand can give: the fit ends at the ranges' edges, never beyond
     calls = []
@@ -97,6 +99,7 @@ def test_bad_input_is_one_line_and_nothing_is_written(tmp_path, cli):
     assert code == 2 and "t.json" in err and not (tmp_path / "q.yaml").exists()
 
 
+@pytest.mark.slow
 def test_a_characterize_log_of_a_known_hand_calibrates_back_to_its_noise(tmp_path, cli):
     """The user's path: `hardware characterize` (here on the simulator, a hand of known sensing
     noise), then `calibrate LOG`: the script is replayed on the simulated hand, stepped as selfid
