@@ -17,7 +17,7 @@ import numpy as np
 
 from selfid_cli.calibrate.series import Series, concat
 from selfid_cli.core.plant import GraspWeak, PlantFault
-from selfid_cli.plants.sim.config import SimConfig
+from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 from selfid_cli.plants.sim.objects import load_object
 from selfid_cli.plants.sim.plant import SimPlant
 
@@ -82,7 +82,7 @@ def record(cfg: SimConfig, rec: Recording, name: str = "sim") -> Series:
     for obj, ss in zip(rec.objects, seeds, strict=True):
         plan_ss, plant_ss = ss.spawn(2)
         v = (plan(np.random.default_rng(plan_ss), rec.steps, rec.box_units / rec.step_units) if rec.script == "reference"
-             else np.array([st.u for st in script(2)]))
+             else np.array([st.u for st in script(CONTROLS)]))
         plant = SimPlant(cfg, load_object(obj), seed=plant_ss, session_seed=rec.seed)
         z = [plant.observe().z[:2]]
         end = "ok"
