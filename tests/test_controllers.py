@@ -116,3 +116,85 @@ def test_damped_least_squares_survives_a_huge_rank_one_model():
     # a well-posed model keeps the normal equations' numbers, bit for bit
     J2 = np.array([[0.3, -0.2], [0.25, 0.35]])
     assert _dls(J2, e, 0.02).tolist() == (J2.T @ np.linalg.solve(J2 @ J2.T + 0.02 * np.eye(2), e)).tolist()
+
+
+def _with(p, **groups):
+    """``p`` with fields of its groups replaced: _with(p, loop={"b": 0})."""
+    return dataclasses.replace(p, **{g: dataclasses.replace(getattr(p, g), **kw) for g, kw in groups.items()})
+
+
+@pytest.mark.parametrize("kind", CONTROLLER_KINDS)
+def test_one_step_rule_for_every_controller(kind):
+    # the loop clips every controller's control to the same per-step limit; without one, the
+    # baselines are no longer held to [-l, l] (they were, the MPC was not)
+    plant = LinearPlant(A=0.1 * np.eye(2), noise=0.02)  # a weak hand: large controls wanted
+    r, us = _run(plant, _with(_params(kind), controller={"step_limit": 0.7}))
+    mpc = np.array(us[12:])
+    assert len(mpc) and np.abs(mpc).max() <= 0.7 + 1e-12
+    assert np.isclose(np.abs(mpc).max(), 0.7)  # the limit binds on this plant
+    _, free = _run(LinearPlant(A=0.1 * np.eye(2), noise=0.02), _params(kind))
+    assert np.abs(np.array(free[12:])).max() > 0.7
+
+
+def test_the_trace_can_start_where_the_hand_is():
+    from selfid_cli.core.records import EventKind, EventRecord
+
+    def start_of(anchor):
+        recs = []
+        r = Runner(LinearPlant(noise=0.02), _with(_params(), loop={"anchor": anchor}), np.random.default_rng(0),
+                   recs.append)
+        r.explore(12)
+        z_after = r.state.z.copy()
+        r.trace(SQUARE)
+        started = next(x for x in recs if isinstance(x, EventRecord) and x.kind == EventKind.TRACE_STARTED)
+        return np.array(started.data["start"]), r.state.z_start, z_after, r
+
+    s, z_start, _, _ = start_of("start")
+    assert np.array_equal(s, z_start)
+    s, z_start, z_after, r = start_of("trace")
+    assert np.array_equal(s, z_after) and not np.allclose(z_after, z_start)
+    assert r.state.status == "finished"
+
+
+def test_trust_region_keeps_the_first_mpc_step_near_the_explored_range():
+    plant = LinearPlant(A=0.05 * np.eye(2), noise=0.02)  # the MPC wants steps far past [-l, l]
+    _, free = _run(plant, _params())
+    _, us = _run(LinearPlant(A=0.05 * np.eye(2), noise=0.02), _with(_params(), mpc={"trust_factor": 1.25}))
+    seen = np.abs(np.array(us[:12])).max(axis=0)
+    assert np.abs(free[12]).max() > 1.25 * seen.max()       # without it the first step leaves the range
+    assert np.all(np.abs(us[12]) <= 1.25 * seen + 1e-12)    # with it, it stays within 1.25 x
+    assert np.abs(np.array(us[12:])).max() > 1.25 * seen.max()  # and the region widens as steps succeed
+
+
+def test_particle_filter_finds_the_inverse_jacobian():
+    from selfid_cli.core.model import Dataset
+    from selfid_cli.core.pfjacobian import PFJacobianController
+    A = np.array([[0.3, -0.2], [0.25, 0.35]])
+    rng = np.random.default_rng(1)
+    U = rng.uniform(-2, 2, (4, 2))
+    ctl = PFJacobianController(ControllerParams(kind="pf_jacobian"), 2, np.random.default_rng(0))
+    # exploration seen through a wrong map: the filter starts off and must be pulled back
+    ctl.reset(Dataset(U, U @ (1.5 * A).T + rng.normal(0, 0.02, (4, 2)), ["explore"] * 4), None)
+    before = np.linalg.norm(ctl.estimate() - np.linalg.inv(A))
+    for _ in range(60):
+        u = rng.uniform(-1, 1, 2)
+        ctl.learn(u, A @ u + rng.normal(0, 0.02, 2))
+    after = np.linalg.norm(ctl.estimate() - np.linalg.inv(A))
+    assert ctl.resamples > 0
+    assert after < 0.1 * np.linalg.norm(np.linalg.inv(A)) < before
+
+
+def test_particle_filter_re_explores_when_its_estimate_degrades():
+    A2 = np.array([[-0.25, -0.2], [0.15, 0.35]])  # the map changes after step 40
+
+    def run(degrade_mm):
+        p = _with(_params("pf_jacobian"), controller={"pf_degrade_mm": degrade_mm},
+                  loop={"gamma": 50.0})  # gamma out of the way: only the filter's own rule re-explores
+        r, _ = _run(SwitchingPlant(40, A2, noise=0.02), p, traj=LONG)
+        return r, np.array(r.state.errors[28:])
+
+    on, err_on = run(0.5)
+    off, err_off = run(1e6)
+    assert on.state.updates > 0 and off.state.updates == 0
+    assert on.state.status == "finished"
+    assert off.state.status != "finished" or np.mean(err_on) < np.mean(err_off)

@@ -12,9 +12,13 @@ what a user could pick instead, on the same exploration, plant, logs and stoppin
   actions when the error passes gamma. It has the shape of the self-identified inverse Jacobian of
   Grace et al. (ICRA 2024) without their particle filter over Jacobians: one least-squares
   estimate, no distribution over it.
+* ``pf_jacobian`` -- the published peer, Grace et al. (ICRA 2024): the inverse Jacobian itself
+  estimated by a particle filter over the exploratory motions, re-exploring when the estimate
+  stops explaining the motion (core/pfjacobian.py).
 
-Both baselines' controls are limited to the exploration range [-l, l]^C and to the actuators'
-headroom. Units: mm and action units; W is the segment's waypoints (M, D).
+No controller limits its own control: the loop applies one rule to all of them
+(``step_limit`` and the actuators' headroom, core/loop.py ``Runner._mpc_step``).
+Units: mm and action units; W is the segment's waypoints (M, D).
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from selfid_cli.core.mpc import Model, MPCParams, mpc_step
 from selfid_cli.core.params import param, params
 from selfid_cli.core.trajectory import nearest_waypoint
 
-ControllerKind = Literal["mpc", "broyden", "jacobian"]
+ControllerKind = Literal["mpc", "broyden", "jacobian", "pf_jacobian"]
 CONTROLLER_KINDS: tuple[str, ...] = typing.get_args(ControllerKind)
 
 
@@ -39,10 +43,28 @@ class ControllerParams:
     """Which controller turns the model into controls, and the baselines' settings."""
 
     kind: ControllerKind = param(
-        default="mpc", help="mpc (Alg. 3, the paper's), broyden (Broyden-updated Jacobian), jacobian (windowed affine fit)")
-    lookahead: int = param(default=2, help="broyden, jacobian: aim at the waypoint this far past the nearest one (at most 1000)", ge=1, le=1000)
+        default="mpc", help="mpc (Alg. 3, the paper's), broyden (Broyden-updated Jacobian), jacobian (windowed affine fit), "
+                            "pf_jacobian (Grace et al. 2024: particle filter over inverse Jacobians)")
+    step_limit: float | None = param(
+        default=None, help="every controller's control is clipped to [-step_limit, step_limit]^C action units before "
+                           "the actuators' headroom (mpc.clip_to_bounds); none: the headroom only. One rule for all "
+                           "controllers (before 2026-12-18 broyden and jacobian were clipped to [-l, l], mpc was not; "
+                           "at most 360: a full turn of a servo)", gt=0, le=360)
+    lookahead: int = param(default=2, help="broyden, jacobian, pf_jacobian: aim at the waypoint this far past the nearest one (at most 1000)", ge=1, le=1000)
     damping: float = param(default=0.02, help="broyden, jacobian: damped least squares, lambda^2 in mm^2", ge=0)
     window: int = param(default=12, help="jacobian: the affine model is fitted on this many most recent steps (3-10^4)", ge=3, le=10_000)
+    particles: int = param(default=200, help="pf_jacobian: particles (inverse Jacobians) in the filter (2-10^5)", ge=2, le=100_000)
+    pf_noise: float = param(
+        default=0.1, help="pf_jacobian: std of a particle's control residual |u - G dz| in its likelihood, action units "
+                          "(at most 100)", gt=0, le=100)
+    pf_jitter: float = param(
+        default=0.05, help="pf_jacobian: resampling jitter, a share of the estimate's size (Frobenius norm; at most 10)", gt=0, le=10)
+    pf_spread: float = param(
+        default=0.5, help="pf_jacobian: the first particles' spread around the exploration's least-squares inverse "
+                          "Jacobian, a share of its size (at most 10)", gt=0, le=10)
+    pf_degrade_mm: float = param(
+        default=0.5, help="pf_jacobian: the estimate has degraded (re-explore: loop.b actions) after two steps in a row "
+                          "whose motion it mispredicts by more, mm (at most 1000)", gt=0, le=1000)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +89,9 @@ class Controller(Protocol):
     def learn(self, u: np.ndarray, dz: np.ndarray) -> None:
         """The outcome of an executed control: u applied (C,), dz the POM motion (D,)."""
 
+    def degraded(self) -> bool:
+        """Asks the loop to re-explore (b adapting actions, then a refit) though the error is below gamma."""
+
 
 class MPCController:
     """Alg. 3 over the GP models; ``uncertainty`` (optional) penalises unseen regions."""
@@ -74,18 +99,32 @@ class MPCController:
     def __init__(self, mpc: MPCParams, dims: int):
         self.mpc, self.dims = mpc, dims
         self.model: Model | None = None
+        self.seen: np.ndarray | None = None  # the largest |u| per actuator in the models' data
 
     def reset(self, data: Dataset, model: Model | None) -> None:
         self.model = model
+        self.seen = np.abs(data.U).max(axis=0) if len(data) else None
+
+    def trust(self) -> np.ndarray | None:
+        """The trust region's half-widths (C,), action units (None: off or no data yet)."""
+        if self.mpc.trust_factor <= 0 or self.seen is None:
+            return None
+        return self.mpc.trust_factor * self.seen
 
     def decide(self, z, W, rng, bounds):
         assert self.model is not None, "the MPC needs a fitted model"
         penalty = self.model.forward_std if self.mpc.uncertainty_weight > 0 else None
-        res = mpc_step(self.model, z, W, self.mpc, rng, bounds=bounds, uncertainty=penalty)
+        res = mpc_step(self.model, z, W, self.mpc, rng, bounds=bounds, uncertainty=penalty, trust=self.trust())
         return Decision(res.control, res.rollouts_z[res.best], float(res.costs[res.best]), res.horizon, res.rollouts_z)
 
     def learn(self, u, dz):
-        pass  # the GP learns through the loop's dataset (online data), not here
+        # the GP learns through the loop's dataset (online data), not here; the trust region
+        # widens to the executed step
+        if self.seen is not None:
+            self.seen = np.maximum(self.seen, np.abs(np.asarray(u, dtype=float)))
+
+    def degraded(self) -> bool:
+        return False
 
 
 def _dls(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
@@ -113,15 +152,32 @@ class _LinearController:
         self.c = np.zeros(dims)
 
     def decide(self, z, W, rng, bounds):
-        z = np.asarray(z, dtype=float)[: self.dims]
-        j = nearest_waypoint(z, W)
-        target = W[min(j + self.cfg.lookahead, len(W) - 1)]
+        z, target = aim(z, W, self.cfg.lookahead, self.dims)
         u = _dls(self.J, target - z - self.c, self.cfg.damping)
-        u = np.clip(u, -self.l, self.l)
-        if bounds is not None:
-            u = np.clip(u, bounds[0], bounds[1])
         pred = z + self.J @ u + self.c
         return Decision(u, np.vstack([z, pred]), float(np.linalg.norm(pred - target)), 1)
+
+    def degraded(self) -> bool:
+        return False
+
+
+def aim(z: np.ndarray, W: np.ndarray, lookahead: int, dims: int) -> tuple[np.ndarray, np.ndarray]:
+    """(z, the waypoint ``lookahead`` past the one nearest z), both (dims,) mm."""
+    z = np.asarray(z, dtype=float)[:dims]
+    j = nearest_waypoint(z, W)
+    return z, W[min(j + lookahead, len(W) - 1)]
+
+
+def limit_control(u: np.ndarray, step_limit: float | None,
+                  bounds: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """The one rule every controller's control passes: clipped to [-step_limit, step_limit]^C
+    (None: no per-step limit), then to the actuators' headroom ``bounds`` (None: not clipped)."""
+    u = np.asarray(u, dtype=float)
+    if step_limit is not None:
+        u = np.clip(u, -step_limit, step_limit)
+    if bounds is not None:
+        u = np.clip(u, bounds[0], bounds[1])
+    return u
 
 
 def _least_squares(U: np.ndarray, dZ: np.ndarray, affine: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +213,12 @@ class JacobianController(_LinearController):
         self._fit()
 
 
-def make_controller(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int) -> Controller:
+def make_controller(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int,
+                    rng: np.random.Generator | None = None) -> Controller:
+    """The controller ``cfg.kind``; ``rng`` feeds pf_jacobian's filter (its own stream)."""
     if cfg.kind == "mpc":
         return MPCController(mpc, dims)
+    if cfg.kind == "pf_jacobian":
+        from selfid_cli.core.pfjacobian import PFJacobianController
+        return PFJacobianController(cfg, dims, rng if rng is not None else np.random.default_rng(0))
     return (BroydenController if cfg.kind == "broyden" else JacobianController)(cfg, l, dims)

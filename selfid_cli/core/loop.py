@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from selfid_cli.core.controllers import ControllerParams, make_controller
+from selfid_cli.core.controllers import ControllerParams, limit_control, make_controller
 from selfid_cli.core.exploration import density_control, random_controls, spread_controls, tour_controls
 from selfid_cli.core.model import Dataset, ManipulationModel, ModelParams
 from selfid_cli.core.mpc import MPCParams
@@ -64,6 +64,11 @@ class LoopParams:
     waypoint_spacing: float = param(default=0.25, help="largest distance between consecutive waypoints of W_i, mm (at most 100)", gt=0, le=100)
     max_steps_per_keypoint: int = param(default=60, help="MPC steps allowed per keypoint before the trace stops (status step_budget; at most 10^5)", ge=1, le=100_000)
     log_all_rollouts: bool = param(default=False, help="log all Q rollouts at each MPC step, not only the chosen one")
+    anchor: Literal["start", "trace"] = param(
+        default="start", help="where a relative trajectory is anchored (x_0): 'start', the POM observed before the run's "
+                              "first action (Alg. 1 line 2, the paper: after exploration segment 1 first recovers the "
+                              "exploration's drift), or 'trace', the POM where the trace begins (no controller is "
+                              "scored on recovering from exploration)")
 
 
 @params
@@ -152,12 +157,15 @@ class Runner:
                  model: ManipulationModel | None = None):
         self.plant = plant
         self.params = params
-        self.rng_explore, self.rng_mpc, self.rng_fit = rng.spawn(3)
+        # a fourth stream for a controller's own randomness (pf_jacobian's filter): spawning it
+        # leaves the first three as they were
+        self.rng_explore, self.rng_mpc, self.rng_fit, rng_controller = rng.spawn(4)
         self.sink = sink
         self.dataset = dataset.copy() if dataset is not None else Dataset.empty(plant.control_dim)
         self.model = model
         self.state = RunState()
-        self.controller = make_controller(params.controller, params.mpc, params.exploration.l, params.model.pom_dims)
+        self.controller = make_controller(params.controller, params.mpc, params.exploration.l, params.model.pom_dims,
+                                          rng_controller)
         self.learner = OnlineLearner(params.learning, params.model.pom_dims) \
             if params.learning.online and params.controller.kind == "mpc" else None
         if model is not None:
@@ -273,7 +281,7 @@ class Runner:
         """Trace the keypoints with MPC, updating the model when eps_t > gamma (Alg. 1 lines 4-12).
 
         The reference starts at z_0, the run's first observation (before any exploration in the
-        same run). Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault';
+        same run), or with ``loop.anchor: trace`` at the POM observed when the trace begins. Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault';
         plant faults end the trace, they are not raised. A trajectory in mode 'waypoints' stops
         on each keypoint instead (core/waypoints.py): it finishes once every one is recorded.
         """
@@ -285,7 +293,8 @@ class Runner:
         dims = self.model.dims
         # Alg. 1 lines 1-2: z_0 is observed before the self-identification and x_0 = z_0; the
         # keypoints of a relative trajectory are offsets from it
-        z0 = np.asarray(self.state.z_start, dtype=float)
+        anchor = self.state.z_start if self.params.loop.anchor == "start" else self.state.z
+        z0 = np.asarray(anchor, dtype=float)
         X = trajectory.absolute(z0)
         if dims == 3:  # the reference lies in the plane of the start POM (constant height)
             X = np.hstack([X, np.full((len(X), 1), z0[2])])
@@ -339,12 +348,14 @@ class Runner:
         bounds = self.plant.headroom() if self.params.mpc.clip_to_bounds else None
         assert self.state.z is not None  # trace() started
         dec = self.controller.decide(self.state.z, W, self.rng_mpc, bounds)  # Alg. 3 (or a baseline)
+        # one rule for every controller: the per-step limit, then the headroom
+        u = limit_control(dec.control, self.params.controller.step_limit, bounds)
         self.state.time_mpc += time.perf_counter() - t0
         t_plan, z_before = self.state.t, self.state.z
-        obs = self._execute(dec.control, Phase.MPC)  # Alg. 1 line 7
+        obs = self._execute(u, Phase.MPC)  # Alg. 1 line 7
         self.state.mpc_steps += 1
         self.sink(PlanRecord(t_plan, dec.path, dec.cost, dec.horizon, dec.rollouts if lp.log_all_rollouts else None))
-        applied = obs.applied if obs.applied is not None else dec.control
+        applied = obs.applied if obs.applied is not None else u
         dz = obs.z - z_before
         self.controller.learn(applied, dz)
         if self.learner is not None and self.model is not None:  # the step joins the data (online learning)
@@ -361,8 +372,10 @@ class Runner:
         self.state.errors_true.append(eps_true)
         j = int(np.argmin(np.linalg.norm(W2 - obs.z[:2], axis=1)))
         self.sink(ReferenceRecord(self.state.t, i, x_i, W[j], j, eps, eps_true, lp.gamma))
-        if eps > lp.gamma and lp.b > 0:  # Alg. 1 lines 8-9
+        degraded = eps <= lp.gamma and self.controller.degraded()  # pf_jacobian: its estimate stopped explaining
+        if (eps > lp.gamma or degraded) and lp.b > 0:  # Alg. 1 lines 8-9
             self.state.updates += 1
-            self.event(EventKind.UPDATE_TRIGGERED, f"error {eps:.2f} mm > gamma {lp.gamma} mm: {lp.b} adapting actions",
-                       error=eps, b=lp.b)
+            why = f"the controller's estimate degraded (error {eps:.2f} mm)" if degraded else \
+                f"error {eps:.2f} mm > gamma {lp.gamma} mm"
+            self.event(EventKind.UPDATE_TRIGGERED, f"{why}: {lp.b} adapting actions", error=eps, b=lp.b)
             self.self_identify(0, lp.b, Phase.ADAPT)

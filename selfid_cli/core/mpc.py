@@ -52,6 +52,11 @@ class MPCParams:
     uncertainty_weight: float = param(
         default=0.0, help="add weight x (the forward model's posterior std at each rollout control) to a rollout's cost: "
                           "rollouts through regions the data do not cover cost more (0: the paper's Eq. 9; at most 1000)", ge=0, le=1000)
+    trust_factor: float = param(
+        default=0.0, help="a trust region from the data: each rollout control is clipped, per actuator, to this many times "
+                          "the largest |u| the models have seen (exploratory, adapting and executed steps), so the first "
+                          "steps on a new grasp stay near the explored range and it widens as steps succeed; 0: off "
+                          "(at most 100)", ge=0, le=100)
     clip_to_bounds: bool = param(
         default=True, help="clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 
@@ -75,7 +80,8 @@ class MPCResult:
 
 def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCParams,
              rng: np.random.Generator, bounds: tuple[np.ndarray, np.ndarray] | None = None,
-             uncertainty: Callable[[np.ndarray], np.ndarray] | None = None) -> MPCResult:
+             uncertainty: Callable[[np.ndarray], np.ndarray] | None = None,
+             trust: np.ndarray | None = None) -> MPCResult:
     """Alg. 3: the control for POM z (mm) on the segment ``waypoints`` (W_i, (M, D) mm).
 
     ``bounds``: (lo, hi) of the allowed control increment, (C,) each, from the actuators'
@@ -83,6 +89,8 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
     control is clipped to what its earlier controls left of that headroom.
     ``uncertainty``: the forward model's posterior std at controls (m, C) -> (m,) mm; with
     ``params.uncertainty_weight`` > 0 each rollout pays weight x the sum of it over its controls.
+    ``trust``: (C,) the trust region's half-widths, action units: every rollout control is
+    clipped to [-trust, trust] before the headroom (None: no trust region).
     """
     D = waypoints.shape[1]
     M = len(waypoints)
@@ -109,6 +117,8 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
             noise = rng.normal(0.0, std, size=(L, Q, C)) if std > 0 else None
         if noise is not None:
             u += noise[k]
+        if trust is not None:
+            np.clip(u, -trust, trust, out=u)
         if clip:  # what is left of the headroom after this rollout's earlier controls
             assert bounds is not None  # clip implies bounds
             if spent is None:
