@@ -31,6 +31,7 @@ import numpy as np
 
 from selfid_cli.config.resources import resolve
 from selfid_cli.config.typedyaml import YamlDoc, load_yaml
+from selfid_cli.core.generated import GeneratedNameError, generated_trajectory, is_generated
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
 
@@ -168,7 +169,19 @@ def check_scale(scale: float) -> float:
 
 def load_trajectory(name_or_path: str | Path, scale: float = 1.0, mode: str | None = None,
                     box: tuple[float, float] | None = None) -> Trajectory:
-    """Load a shipped trajectory by name ('square') or a user's file by path."""
+    """Load a shipped trajectory by name ('square'), a generated one ('gen:polygon:17',
+    core/generated.py) or a user's file by path."""
+    if is_generated(str(name_or_path)):
+        try:
+            traj = generated_trajectory(str(name_or_path))
+        except GeneratedNameError as exc:
+            raise UserError(str(exc)) from None
+        traj = traj if mode is None else Trajectory(traj.name, traj.keypoints, traj.relative, mode=_mode(mode))
+        traj = traj.scaled(check_scale(scale)) if scale != 1.0 else traj
+        if box is not None and traj.mode == "waypoints" and traj.outside_box(box) is not None:
+            raise UserError(f"{traj.name}: keypoint {traj.outside_box(box)} lies outside the reachable box "
+                            f"{box[0]:g} x {box[1]:g} mm (algorithm.waypoints.box_mm); scale it down with --scale")
+        return traj
     path = resolve("trajectories", str(name_or_path))
     return parse_trajectory(load_yaml(path), default_name=Path(path).stem, scale=check_scale(scale),
                             mode=None if mode is None else _mode(mode), box=box)

@@ -25,6 +25,7 @@ import numpy as np
 from selfid_cli.config.resources import resolve, shipped_dir
 from selfid_cli.config.typedyaml import build, load_yaml
 from selfid_cli.core.params import ParamError, param, params
+from selfid_cli.errors import UserError
 
 ShapeType = Literal["circle", "ellipse", "rounded_rectangle", "polygon"]
 MAX_SIZE_MM = 150.0  # the Model O's fingers close around objects of a few cm to ~10 cm
@@ -144,7 +145,15 @@ def load_object(name_or_path: str | Path) -> ObjectConfig:
     """A shipped object by name ('pill_bottle') or a user's object file by path.
 
     A user's file may not take a shipped object's name for another object: sessions, logs and
-    reports know objects by name, and would mix the two."""
+    reports know objects by name, and would mix the two. A name ``gen:convex:SEED`` is a
+    generated object (plants/sim/generated.py)."""
+    from selfid_cli.core.generated import GeneratedNameError, is_generated
+    if is_generated(str(name_or_path)):
+        from selfid_cli.plants.sim.generated import generated_object
+        try:
+            return generated_object(str(name_or_path))
+        except GeneratedNameError as exc:
+            raise UserError(str(exc)) from None
     path = resolve("objects", str(name_or_path))
     doc = load_yaml(path)
     data = doc.data if isinstance(doc.data, dict) else doc.data
