@@ -69,3 +69,12 @@ def test_longest_repeat_counts_equal_consecutive_controls_only():
     assert longest_repeat(np.array([u, v, u, v])) == 1  # alternating: no repeat
     assert longest_repeat(np.array([u, u, v, v, v, u])) == 3
     assert longest_repeat(np.array([u, [1.0 + 1e-6, -0.5]])) == 1  # a different control, however close
+
+
+def test_errors_by_segment_set_segment_one_apart():
+    from selfid_cli.report.metrics import segment_errors
+    errors = np.array([3.0, 2.0, 0.2, 0.1, 0.3])
+    error_t = np.array([13, 14, 15, 16, 20])          # action counts after each MPC step
+    step_keypoint = {12: 1, 13: 1, 14: 2, 15: 2, 19: 3}  # action index -> keypoint tracked
+    first, rest = segment_errors(errors, error_t, step_keypoint)
+    assert first.tolist() == [3.0, 2.0] and rest.tolist() == [0.2, 0.1, 0.3]

@@ -79,3 +79,12 @@ def _true_reached(keypoints: np.ndarray, z_true: np.ndarray | None, tracked: lis
             begin = steps[-1] + 1
         count += bool(np.min(np.linalg.norm(z_true[obs, :2] - keypoints[k - 1, :2], axis=1)) <= alpha)
     return count
+
+
+def segment_errors(errors: np.ndarray, error_t: np.ndarray, step_keypoint: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 7's errors (as logged, one per MPC step) split by segment: (those of segment 1 -- from
+    x_0 to the first keypoint, where a trace anchored at the start before exploration first
+    recovers the exploration's drift -- , those of segments 2..T). ``error_t``: the action count
+    after each step; ``step_keypoint``: the 1-based keypoint each MPC action tracked."""
+    seg = np.array([step_keypoint.get(int(t) - 1, 1) for t in error_t], dtype=int)
+    return errors[seg == 1], errors[seg > 1]

@@ -17,7 +17,7 @@ import numpy as np
 from selfid_cli.config.paths import flatten
 from selfid_cli.core.records import EventKind, Phase, RunStatus
 from selfid_cli.logs.reader import LogScan, scan_log
-from selfid_cli.report.metrics import StepErrors, step_errors
+from selfid_cli.report.metrics import StepErrors, segment_errors, step_errors
 from selfid_cli.runs.runinfo import RunInfo
 
 # Report labels beside the RunStatus values, for logs that do not say how the run ended.
@@ -148,6 +148,12 @@ class Run:
         e = self.errors_true if true else self.errors
         e = e[np.isfinite(e)]
         return float(e.max()) if len(e) else None
+
+    def error_segment(self, first: bool) -> float | None:
+        """Eq. 7's mean over the MPC steps of segment 1 (``first``) or of segments 2..T."""
+        e = segment_errors(self.errors, self.error_t, self.step_keypoint)[0 if first else 1]
+        e = e[np.isfinite(e)]
+        return float(e.mean()) if len(e) else None
 
     def error_all(self, true: bool = False, stat=np.mean) -> float | None:
         """The error over every action of the trace (MPC and adapting), mean (or ``stat``)."""

@@ -3,7 +3,8 @@ kind, initial actions and sigma; explore runs are left out, they trace nothing).
 
 Each column says which traces it is over. The paper's metric is Eq. 7's mean over a trace's MPC
 steps, averaged over the finished traces; beside it: the mean over all of a trace's steps
-(adapting actions too), the largest error at any step of any trace (finished or not), and on the
+(adapting actions too), the same mean over segment 1 apart and over segments 2..T (segment 1 of a
+trace anchored before exploration first recovers the exploration's drift: loop.anchor), the largest error at any step of any trace (finished or not), and on the
 simulator how many traces finished by the true POM as well (report/metrics.py).
 """
 
@@ -21,7 +22,8 @@ from selfid_cli.report.runs import Run
 RUN_FIELDS = ["log", "experiment", "command", "variant", "object", "trajectory", "initial", "model_initial", "sigma",
               "seed", "transfer_from_object", "status", "complete", "keypoints_reached", "keypoints_total",
               "keypoints_reached_true", "error_mean_mm", "error_max_mm", "error_true_mean_mm", "error_true_max_mm",
-              "error_all_steps_mean_mm", "error_all_steps_max_mm", "error_all_steps_true_mean_mm", "explore_actions",
+              "error_all_steps_mean_mm", "error_all_steps_max_mm", "error_all_steps_true_mean_mm",
+              "error_segment1_mean_mm", "error_after_segment1_mean_mm", "explore_actions",
               "adapt_actions", "adapt_repeat_max", "mpc_steps", "reversal_rate", "dataset_points", "fit_seconds"]
 
 # summary.md: (summary row key, column heading)
@@ -30,6 +32,8 @@ SUMMARY_COLUMNS = [("variant", "variant"), ("kind", "kind"), ("initial", "initia
                    ("error_mean_mm", "mean error mm (Eq. 7, finished)"),
                    ("error_true_mean_mm", "mean true error mm (finished)"),
                    ("error_all_steps_mean_mm", "mean error mm, all steps (finished)"),
+                   ("error_segment1_mean_mm", "mean error mm, segment 1 (finished)"),
+                   ("error_after_segment1_mean_mm", "mean error mm, segments 2+ (finished)"),
                    ("error_max_mm", "max error mm (finished)"),
                    ("error_max_all_traces_mm", "max error mm (all traces, all steps)"),
                    ("adapt_mean", "adapting mean (all)"), ("adapt_mean_finished", "adapting mean (finished)"),
@@ -47,7 +51,8 @@ def run_row(r: Run) -> dict:
             "keypoints_reached_true": r.true_reached, "error_mean_mm": r.error_mean(),
             "error_max_mm": r.error_max(), "error_true_mean_mm": r.error_mean(True), "error_true_max_mm": r.error_max(True),
             "error_all_steps_mean_mm": r.error_all(), "error_all_steps_max_mm": r.error_all(stat=np.max),
-            "error_all_steps_true_mean_mm": r.error_all(True), "explore_actions": r.explore_actions,
+            "error_all_steps_true_mean_mm": r.error_all(True), "error_segment1_mean_mm": r.error_segment(True),
+            "error_after_segment1_mean_mm": r.error_segment(False), "explore_actions": r.explore_actions,
             "adapt_actions": r.adapt_actions, "adapt_repeat_max": r.adapt_repeat_max, "mpc_steps": r.mpc_steps,
             "reversal_rate": r.reversal_rate, "dataset_points": r.metrics.get("dataset_points"),
             "fit_seconds": r.metrics.get("time_fit_s")}
@@ -93,6 +98,8 @@ def summary_rows(runs: list[Run]) -> list[dict]:
             "error_mean_mm": _mean_of_known([r.error_mean() for r in done]),
             "error_true_mean_mm": _mean_of_known([r.error_mean(True) for r in done]),
             "error_all_steps_mean_mm": _mean_of_known([r.error_all() for r in done]),
+            "error_segment1_mean_mm": _mean_of_known([r.error_segment(True) for r in done]),
+            "error_after_segment1_mean_mm": _mean_of_known([r.error_segment(False) for r in done]),
             "error_max_mm": _max_of_known([r.error_max() for r in done]),
             "error_max_all_traces_mm": _max_of_known([r.error_all(stat=np.max) for r in rs]),
             "traces_max_over_2mm": sum(1 for r in done if (r.error_max() or 0) > 2.0),
