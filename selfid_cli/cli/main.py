@@ -45,8 +45,8 @@ out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 TRAJECTORIES = ", ".join(shipped_names("trajectories"))
-OBJECTS = ("a shipped name (pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane) or a path to an "
-           "object YAML file")
+OBJECTS = ("a shipped name (pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane), a generated one "
+           "(gen:convex:SEED) or a path to an object YAML file")
 ExploreSessionOpt = typer.Option(..., "--session", "-s", help="Session folder: created if new, else extended.")
 TraceSessionOpt = typer.Option(..., "--session", "-s", help="Session folder (an existing session; with --create, "
                                "a new folder).")
@@ -59,7 +59,8 @@ QuietOpt = typer.Option(False, "--quiet", "-q", help="No progress bar.")
 ForceOpt = typer.Option(False, "--force", help="Trace a trajectory that leaves the object's known reachable region "
                         "anyway (the grasp-margin stop still applies).")
 ControllerOpt = typer.Option(None, "--controller", help="What chooses the controls: mpc (Alg. 3, default), broyden "
-                             "(Broyden-updated Jacobian) or jacobian (windowed affine fit). Default: the configuration's.")
+                             "(Broyden-updated Jacobian), jacobian (windowed affine fit) or pf_jacobian (Grace et al. "
+                             "2024: particle filter over inverse Jacobians). Default: the configuration's.")
 ApartOpt = typer.Option(False, "--apart", help="On an existing session: run without adding this run's points to its "
                         "dataset and model (the run is logged); needed for another plant profile than the session's.")
 LiveOpt = typer.Option(None, "--live", min=0, max=65535, metavar="[PORT]",
@@ -161,7 +162,8 @@ def explore(session: str = ExploreSessionOpt, obj: str | None = ObjectOpt,
 
 
 @app.command(short_help="Trace a trajectory with MPC, adapting the model as it goes.")
-def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES}, or a path to a YAML file."),
+def trace(trajectory: str = typer.Argument(..., help=f"Trajectory: {TRAJECTORIES}, a generated one (gen:polygon:SEED, "
+                                           "gen:curve:SEED) or a path to a YAML file."),
           session: str = TraceSessionOpt, obj: str | None = ObjectOpt,
           initial: int = typer.Option(20, "--initial", "-n", help="Initial exploratory actions if the session has no model yet."),
           backend: str | None = BackendOpt, config: str | None = ConfigOpt,
