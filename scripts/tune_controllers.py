@@ -2,12 +2,15 @@
 them all under one rule on generated tasks with other seeds (issue 23).
 
     nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune
+    nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune-limit2 --step-limit 2
+    nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune-start --anchor start
 
-The rule, the same for every controller (``RULE``): the hardware profile; the default variant's
+The rule, the same for every controller (``rule``): the hardware profile; the default variant's
 exploration (12 initial actions, or the budget a row names); the same budget (loop.b adapting
-actions when the error passes gamma, 60 MPC steps a keypoint); no per-step limit beyond the
-actuators' headroom (controller.step_limit: none); the trace anchored where the hand is after
-exploration (loop.anchor: trace), and segment 1 reported apart all the same.
+actions when the error passes gamma, 60 MPC steps a keypoint); one bound on a step's control,
+the actuators' headroom and ``--step-limit`` (controller.step_limit; default none); the trace
+anchored where the hand is after exploration (``--anchor trace``, loop.anchor; ``start`` is the
+paper's), and segment 1 reported apart all the same.
 
 The procedure, the same for every controller: each has ``len(CANDIDATES[kind])`` = 4 candidate
 settings (its own knobs); each candidate traces the tuning set (TUNE_*: generated objects and
@@ -35,7 +38,11 @@ from selfid_cli.core.records import Phase
 from selfid_cli.report.runs import Run, load_runs
 from selfid_cli.sweep import run_sweep
 
-RULE = {"sim": {"profile": "hardware"}, "algorithm": {"loop": {"anchor": "trace"}}}
+
+def rule(step_limit: float | None, anchor: str) -> dict:
+    return {"sim": {"profile": "hardware"},
+            "algorithm": {"loop": {"anchor": anchor}, "controller": {"step_limit": step_limit}}}
+
 CANDIDATES: dict[str, list[dict]] = {
     "mpc": [{"mpc": {"trust_factor": f}} for f in (0.0, 1.0, 1.5, 3.0)],
     "broyden": [{"controller": {"lookahead": k}} for k in (1, 2, 3, 4)],
@@ -57,8 +64,9 @@ def merge(a: dict, b: dict) -> dict:
     return out
 
 
-def condition(kind: str, settings: dict) -> dict:
-    return merge(RULE, {"algorithm": merge({"controller": {"kind": kind}}, settings)})
+def condition(base: dict, kind: str, settings: dict) -> dict:
+    """The overrides of one row: the rule ``base``, the controller and its settings."""
+    return merge(base, {"algorithm": merge({"controller": {"kind": kind}}, settings)})
 
 
 def sweep(out: Path, name: str, conditions: dict[str, dict], objects: list[str], trajectories: list[str],
@@ -116,10 +124,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/tune", help="output folder (the sweeps, tuning.md, tuning.json)")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--step-limit", type=float, default=None, help="controller.step_limit for every controller (default none)")
+    ap.add_argument("--anchor", choices=("trace", "start"), default="trace", help="loop.anchor for every controller")
     args = ap.parse_args(argv)
+    base = rule(args.step_limit, args.anchor)
     out = Path(args.out)
     # 1. tuning: every candidate of every controller on the tuning set
-    tune_conds = {f"{kind}-{i}": condition(kind, c) for kind, cands in CANDIDATES.items() for i, c in enumerate(cands)}
+    tune_conds = {f"{kind}-{i}": condition(base, kind, c) for kind, cands in CANDIDATES.items() for i, c in enumerate(cands)}
     tuned = by_condition(sweep(out, "tuning", tune_conds, TUNE_OBJECTS, TUNE_TRAJECTORIES, 12, TUNE_SEED, args.jobs))
     chosen, tune_rows = {}, []
     for kind, cands in CANDIDATES.items():
@@ -139,12 +150,12 @@ def main(argv: list[str] | None = None) -> int:
         names = {n: v for n, v in rows.items() if v[2] == initial}
         conds = {}
         for kind, c, _ in names.values():
-            conds.setdefault(json.dumps([kind, c]), (f"m{len(conds)}", condition(kind, c)))
+            conds.setdefault(json.dumps([kind, c]), (f"m{len(conds)}", condition(base, kind, c)))
         runs = by_condition(sweep(out, f"measure-n{initial}", {k: v for k, v in conds.values()},
                                   MEASURE_OBJECTS, MEASURE_TRAJECTORIES, initial, MEASURE_SEED, args.jobs))
         for n, (kind, c, _) in names.items():
             measured.append((n, stats(runs.get(conds[json.dumps([kind, c])][0], []))))
-    text = (f"## Tuning ({len(TUNE_OBJECTS) * len(TUNE_TRAJECTORIES)} traces a candidate: {', '.join(TUNE_OBJECTS)} x "
+    text = (f"Rule: {json.dumps(base)}\n\n## Tuning ({len(TUNE_OBJECTS) * len(TUNE_TRAJECTORIES)} traces a candidate: {', '.join(TUNE_OBJECTS)} x "
             f"{', '.join(TUNE_TRAJECTORIES)}, sim seed {TUNE_SEED}, 12 initial actions)\n\n{table(tune_rows)}\n\n"
             f"chosen: {json.dumps(chosen)}\n\n"
             f"## Measurement ({len(MEASURE_OBJECTS) * len(MEASURE_TRAJECTORIES)} traces a row: "
