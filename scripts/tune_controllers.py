@@ -35,8 +35,8 @@ import numpy as np
 import yaml
 
 from selfid_cli.core.records import Phase
+from selfid_cli.experiments.sweep import run_sweep
 from selfid_cli.report.runs import Run, load_runs
-from selfid_cli.sweep import run_sweep
 
 
 def rule(step_limit: float | None, anchor: str) -> dict:

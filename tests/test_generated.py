@@ -4,6 +4,8 @@ objects (plants/sim/generated.py) named gen:KIND:SEED wherever a trajectory or o
 import numpy as np
 import pytest
 
+from selfid_cli.config.resources import shipped_names
+from selfid_cli.config.trajectory_file import load_trajectory
 from selfid_cli.core.generated import BOX_MM, MAX_STEP_MM, GeneratedNameError, generated_trajectory
 from selfid_cli.core.trajectory import first_outside
 from selfid_cli.errors import UserError
@@ -17,8 +19,6 @@ from selfid_cli.plants.sim.generated import (
     generated_object,
 )
 from selfid_cli.plants.sim.objects import load_object
-from selfid_cli.config.resources import shipped_names
-from selfid_cli.config.trajectory_file import load_trajectory
 
 SEEDS = range(40)
 
