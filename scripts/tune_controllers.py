@@ -72,15 +72,21 @@ def condition(base: dict, kind: str, settings: dict) -> dict:
 def sweep(out: Path, name: str, conditions: dict[str, dict], objects: list[str], trajectories: list[str],
           initial: int, seed0: int, jobs: int) -> list[Run]:
     """Run one grid (resumable: a rerun skips finished cells) and read its runs back from the logs."""
-    folder = out / name
-    exp = {"name": name, "out": str(folder), "n_jobs": jobs, "conditions": conditions,
+    path = write_experiment(out, name, conditions, objects, trajectories, initial, seed0, jobs)
+    run_sweep(str(path), jobs=jobs, progress=False)
+    return [r for r in load_runs([str(out / name)]) if r.command != "explore"]
+
+
+def write_experiment(out: Path, name: str, conditions: dict[str, dict], objects: list[str], trajectories: list[str],
+                     initial: int, seed0: int, jobs: int) -> Path:
+    """The experiment file of one grid, OUT/NAME.yaml (its cells go to OUT/NAME)."""
+    exp = {"name": name, "out": str(out / name), "n_jobs": jobs, "conditions": conditions,
            "grid": {"condition": list(conditions), "variant": ["default"], "object": objects,
                     "trajectory": trajectories, "initial": [initial], "sigma": [0.1], "repeats": 1, "seed0": seed0}}
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.yaml"
     path.write_text(yaml.safe_dump(exp, sort_keys=False))
-    run_sweep(str(path), jobs=jobs, progress=False)
-    return [r for r in load_runs([str(folder)]) if r.command != "explore"]
+    return path
 
 
 def stats(runs: list[Run]) -> dict:
