@@ -281,9 +281,10 @@ class Runner:
         """Trace the keypoints with MPC, updating the model when eps_t > gamma (Alg. 1 lines 4-12).
 
         The reference starts at z_0, the run's first observation (before any exploration in the
-        same run), or with ``loop.anchor: trace`` at the POM observed when the trace begins. Ends with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault';
-        plant faults end the trace, they are not raised. A trajectory in mode 'waypoints' stops
-        on each keypoint instead (core/waypoints.py): it finishes once every one is recorded.
+        same run), or with ``loop.anchor: trace`` at the POM observed when the trace begins. Ends
+        with state.status 'finished', 'step_budget', 'grasp_lost' or 'fault'; plant faults end the
+        trace, they are not raised. A trajectory in mode 'waypoints' stops on each keypoint instead
+        (core/waypoints.py): it finishes once every one is recorded.
         """
         if self.model is None:
             raise ValueError("trace needs a fitted model: explore first or pass one in")
