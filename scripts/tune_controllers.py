@@ -4,6 +4,7 @@ them all under one rule on generated tasks with other seeds (issue 23).
     nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune
     nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune-limit2 --step-limit 2
     nice -n 10 .venv/bin/python scripts/tune_controllers.py --out runs/tune-start --anchor start
+    .venv/bin/python scripts/tune_controllers.py --table runs/peers_gen runs/peers_gen_budget   # a sweep's rows
 
 The rule, the same for every controller (``rule``): the hardware profile; the default variant's
 exploration (12 initial actions, or the budget a row names); the same budget (loop.b adapting
@@ -132,7 +133,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--step-limit", type=float, default=None, help="controller.step_limit for every controller (default none)")
     ap.add_argument("--anchor", choices=("trace", "start"), default="trace", help="loop.anchor for every controller")
+    ap.add_argument("--table", nargs="+", metavar="SWEEP", help="only print the measurement table of these sweep "
+                    "folders (e.g. runs/peers_gen), a row per condition and initial actions")
     args = ap.parse_args(argv)
+    if args.table:
+        runs = [r for r in load_runs(args.table) if r.command != "explore"]
+        groups: dict[str, list[Run]] = {}
+        for r in runs:
+            groups.setdefault(f"{r.info.condition if r.info else ''}, {r.initial} initial", []).append(r)
+        print(table([(k, stats(v)) for k, v in sorted(groups.items())]))
+        return 0
     base = rule(args.step_limit, args.anchor)
     out = Path(args.out)
     # 1. tuning: every candidate of every controller on the tuning set
