@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
                     "folders (e.g. runs/peers_gen), a row per condition and initial actions")
     args = ap.parse_args(argv)
     if args.table:
-        runs = [r for r in load_runs(args.table) if r.command != "explore"]
+        runs = [r for f in args.table for r in load_runs([f]) if r.command != "explore"]  # each sweep apart
         groups: dict[str, list[Run]] = {}
         for r in runs:
             groups.setdefault(f"{r.info.condition if r.info else ''}, {r.initial} initial", []).append(r)
