@@ -172,7 +172,9 @@ def test_particle_filter_finds_the_inverse_jacobian():
     A = np.array([[0.3, -0.2], [0.25, 0.35]])
     rng = np.random.default_rng(1)
     U = rng.uniform(-2, 2, (4, 2))
-    ctl = PFJacobianController(ControllerParams(kind="pf_jacobian"), 2, np.random.default_rng(0))
+    # a likelihood as narrow as this plant's noise allows (0.02 mm x |G| ~ 0.05 units; the shipped 0.3
+    # suits the hardware profile's noisier motions)
+    ctl = PFJacobianController(ControllerParams(kind="pf_jacobian", pf_noise=0.1), 2, np.random.default_rng(0))
     # exploration seen through a wrong map: the filter starts off and must be pulled back
     ctl.reset(Dataset(U, U @ (1.5 * A).T + rng.normal(0, 0.02, (4, 2)), ["explore"] * 4), None)
     before = np.linalg.norm(ctl.estimate() - np.linalg.inv(A))

@@ -55,7 +55,7 @@ class ControllerParams:
     window: int = param(default=12, help="jacobian: the affine model is fitted on this many most recent steps (3-10^4)", ge=3, le=10_000)
     particles: int = param(default=200, help="pf_jacobian: particles (inverse Jacobians) in the filter (2-10^5)", ge=2, le=100_000)
     pf_noise: float = param(
-        default=0.1, help="pf_jacobian: std of a particle's control residual |u - G dz| in its likelihood, action units "
+        default=0.3, help="pf_jacobian: std of a particle's control residual |u - G dz| in its likelihood, action units "
                           "(at most 100)", gt=0, le=100)
     pf_jitter: float = param(
         default=0.05, help="pf_jacobian: resampling jitter, a share of the estimate's size (Frobenius norm; at most 10)", gt=0, le=10)
@@ -63,7 +63,7 @@ class ControllerParams:
         default=0.5, help="pf_jacobian: the first particles' spread around the exploration's least-squares inverse "
                           "Jacobian, a share of its size (at most 10)", gt=0, le=10)
     pf_degrade_mm: float = param(
-        default=0.5, help="pf_jacobian: the estimate has degraded (re-explore: loop.b actions) after two steps in a row "
+        default=1.0, help="pf_jacobian: the estimate has degraded (re-explore: loop.b actions) after two steps in a row "
                           "whose motion it mispredicts by more, mm (at most 1000)", gt=0, le=1000)
 
 

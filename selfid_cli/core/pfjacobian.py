@@ -11,13 +11,14 @@ displacement toward the next waypoint; exploration resumes when the estimate sto
 the motion.
 
 What the summary does not give, chosen here and fixed across every comparison (the defaults of
-``algorithm.controller``, docs/controllers.md): 200 particles; the first ones drawn around the
+``algorithm.controller``, docs/controllers.md; pf_noise and pf_degrade_mm by
+scripts/tune_controllers.py on generated tuning tasks): 200 particles; the first ones drawn around the
 least-squares inverse Jacobian of the exploration, spread 0.5 of its size (Frobenius norm); a
-Gaussian likelihood on the control residual |u - G dz| with std ``pf_noise`` = 0.1 action units;
+Gaussian likelihood on the control residual |u - G dz| with std ``pf_noise`` = 0.3 action units;
 systematic resampling when the effective sample size falls below half the particles, with a
 Gaussian jitter of 0.05 of the estimate's size; the estimate is the weighted mean; it has
 "degraded" after two steps in a row whose motion its forward map (the pseudo-inverse of G)
-mispredicts by more than ``pf_degrade_mm`` = 0.5 mm, and then the loop re-explores with its
+mispredicts by more than ``pf_degrade_mm`` = 1.0 mm, and then the loop re-explores with its
 adapting actions (loop.b), which the filter then takes in too, its particles widened again by
 the first spread. The exploration itself is the loop's (``--initial`` actions, the same for every
 controller); the paper reports 5.43 +- 2.77 exploratory iterations.
