@@ -196,7 +196,7 @@ def test_particle_filter_re_explores_when_its_estimate_degrades():
         return r, np.array(r.state.errors[28:])
 
     on, err_on = run(0.5)
-    off, err_off = run(1e6)
+    off, err_off = run(1000.0)  # never: no step misses by a metre
     assert on.state.updates > 0 and off.state.updates == 0
     assert on.state.status == "finished"
     assert off.state.status != "finished" or np.mean(err_on) < np.mean(err_off)

@@ -3,6 +3,7 @@ objects (plants/sim/generated.py) named gen:KIND:SEED wherever a trajectory or o
 
 import numpy as np
 import pytest
+from oneline import one_line
 
 from selfid_cli.config.resources import shipped_names
 from selfid_cli.config.trajectory_file import load_trajectory
@@ -69,14 +70,13 @@ def test_bad_generated_names(name):
 
 
 def test_bad_generated_names_on_the_command_line_and_in_experiment_files(tmp_path, cli):
-    from test_bad_input import _one_line
     code, out, err = cli("trace", "gen:curve:x", "--session", tmp_path / "s", "--create", "-q")
-    _one_line(code, out, err, "generated trajectory 'gen:curve:x': seed 'x' is not an integer")
+    one_line(code, out, err, "generated trajectory 'gen:curve:x': seed 'x' is not an integer")
     exp = tmp_path / "e.yaml"
     exp.write_text(f"name: e\nout: {tmp_path / 'out'}\ngrid:\n  object: [gen:cube:1]\n  trajectory: [gen:curve:1]\n"
                    "  initial: [6]\n")
     code, out, err = cli("sweep", exp, "-q")
-    _one_line(code, out, err, "e.yaml:4: grid.object: generated object 'gen:cube:1': unknown kind 'cube'")
+    one_line(code, out, err, "e.yaml:4: grid.object: generated object 'gen:cube:1': unknown kind 'cube'")
     assert not (tmp_path / "s").exists() and not (tmp_path / "out").exists()
 
 
