@@ -9,7 +9,7 @@ import pytest
 from fakes import LinearPlant
 
 from selfid_cli.config.run import VARIANTS
-from selfid_cli.core.controllers import CONTROLLER_KINDS, BroydenController, ControllerParams
+from selfid_cli.core.controllers import CONTROLLERS, BroydenController, ControllerParams
 from selfid_cli.core.loop import Runner
 from selfid_cli.core.records import ControlRecord
 from selfid_cli.core.trajectory import Trajectory
@@ -33,7 +33,7 @@ def _run(plant, params, seed=0, initial=12, traj=SQUARE):
     return r, [x.u for x in recs if isinstance(x, ControlRecord)]
 
 
-@pytest.mark.parametrize("kind", CONTROLLER_KINDS)
+@pytest.mark.parametrize("kind", list(CONTROLLERS))
 def test_each_controller_traces_a_linear_plant(kind):
     r, _ = _run(LinearPlant(noise=0.02), _params(kind))
     assert r.state.status == "finished"
@@ -41,7 +41,7 @@ def test_each_controller_traces_a_linear_plant(kind):
     assert np.mean(r.state.errors) < 0.3  # mm; the waypoints are 0.25 mm apart, the noise 0.02 mm
 
 
-@pytest.mark.parametrize("kind", CONTROLLER_KINDS)
+@pytest.mark.parametrize("kind", list(CONTROLLERS))
 def test_same_seed_same_controls(kind):
     _, a = _run(LinearPlant(noise=0.05, seed=3), _params(kind), seed=7)
     _, b = _run(LinearPlant(noise=0.05, seed=3), _params(kind), seed=7)
@@ -123,7 +123,7 @@ def _with(p, **groups):
     return dataclasses.replace(p, **{g: dataclasses.replace(getattr(p, g), **kw) for g, kw in groups.items()})
 
 
-@pytest.mark.parametrize("kind", CONTROLLER_KINDS)
+@pytest.mark.parametrize("kind", list(CONTROLLERS))
 def test_one_step_rule_for_every_controller(kind):
     # the loop clips every controller's control to the same per-step limit; without one, the
     # baselines are no longer held to [-l, l] (they were, the MPC was not)
@@ -200,3 +200,27 @@ def test_particle_filter_re_explores_when_its_estimate_degrades():
     assert on.state.updates > 0 and off.state.updates == 0
     assert on.state.status == "finished"
     assert off.state.status != "finished" or np.mean(err_on) < np.mean(err_off)
+
+
+def test_an_unknown_controller_is_refused_with_the_known_ones_never_replaced():
+    from selfid_cli.core.params import ParamError
+    with pytest.raises(ParamError, match="unknown controller 'nope' \\(known: mpc, broyden, jacobian, pf_jacobian"):
+        ControllerParams(kind="nope")
+
+
+def test_a_registered_controller_is_a_kind_like_the_built_in_ones():
+    from selfid_cli.core.controllers import make_controller, register_controller
+    from selfid_cli.core.mpc import MPCParams
+
+    made = []
+
+    def factory(cfg, mpc, l, dims, rng):
+        made.append((cfg.kind, dims))
+        return CONTROLLERS["broyden"](cfg, mpc, l, dims, rng)
+
+    register_controller("mine", factory)
+    try:
+        make_controller(ControllerParams(kind="mine"), MPCParams(), 2.0, 2)
+        assert made == [("mine", 2)]
+    finally:
+        CONTROLLERS.pop("mine")

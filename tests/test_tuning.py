@@ -4,7 +4,7 @@ a task, and every controller gets the same number of candidates (one procedure f
 import importlib.util
 from pathlib import Path
 
-from selfid_cli.core.controllers import CONTROLLER_KINDS
+from selfid_cli.core.controllers import CONTROLLERS
 from selfid_cli.experiments.spec import cells, load_experiment
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "tune_controllers.py"
@@ -19,7 +19,7 @@ def _script():
 
 def test_the_tuning_grids_are_valid_experiments_on_disjoint_tasks(tmp_path):
     t = _script()
-    assert set(t.CANDIDATES) == set(CONTROLLER_KINDS)
+    assert set(t.CANDIDATES) == set(CONTROLLERS)
     assert len({len(c) for c in t.CANDIDATES.values()}) == 1  # the same number of candidates each
     assert not set(t.TUNE_OBJECTS) & set(t.MEASURE_OBJECTS)
     assert not set(t.TUNE_TRAJECTORIES) & set(t.MEASURE_TRAJECTORIES) and t.TUNE_SEED != t.MEASURE_SEED

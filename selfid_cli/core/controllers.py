@@ -24,18 +24,17 @@ Units: mm and action units; W is the segment's waypoints (M, D).
 from __future__ import annotations
 
 import dataclasses
-import typing
-from typing import Literal, Protocol
+from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 
 from selfid_cli.core.model import Dataset
 from selfid_cli.core.mpc import Model, MPCParams, mpc_step
-from selfid_cli.core.params import param, params
+from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.core.trajectory import nearest_waypoint
 
-ControllerKind = Literal["mpc", "broyden", "jacobian", "pf_jacobian"]
-CONTROLLER_KINDS: tuple[str, ...] = typing.get_args(ControllerKind)
+ControllerKind = str  # a name in CONTROLLERS (below): the built-in ones and any registered
 
 
 @params
@@ -65,6 +64,11 @@ class ControllerParams:
     pf_degrade_mm: float = param(
         default=1.0, help="pf_jacobian: the estimate has degraded (re-explore: loop.b actions) after two steps in a row "
                           "whose motion it mispredicts by more, mm (at most 1000)", gt=0, le=1000)
+
+
+    def __post_init__(self) -> None:
+        if self.kind not in CONTROLLERS:
+            raise ParamError("kind", f"unknown controller {self.kind!r} (known: {', '.join(CONTROLLERS)})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -213,12 +217,35 @@ class JacobianController(_LinearController):
         self._fit()
 
 
+ControllerFactory = Callable[[ControllerParams, MPCParams, float, int, np.random.Generator], Controller]
+
+
+def _pf_jacobian(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int, rng: np.random.Generator) -> Controller:
+    from selfid_cli.core.pfjacobian import PFJacobianController  # it builds on this module
+    return PFJacobianController(cfg, dims, rng)
+
+
+# Every controller by name: what `--controller` and `algorithm.controller.kind` accept. A new one
+# is a class with the Controller interface and one entry (``register_controller``).
+CONTROLLERS: dict[str, ControllerFactory] = {
+    "mpc": lambda cfg, mpc, l, dims, rng: MPCController(mpc, dims),
+    "broyden": lambda cfg, mpc, l, dims, rng: BroydenController(cfg, l, dims),
+    "jacobian": lambda cfg, mpc, l, dims, rng: JacobianController(cfg, l, dims),
+    "pf_jacobian": _pf_jacobian,
+}
+
+
+def register_controller(name: str, factory: ControllerFactory) -> None:
+    """Make ``name`` a controller: ``factory(cfg, mpc, l, dims, rng) -> Controller``."""
+    CONTROLLERS[name] = factory
+
+
 def make_controller(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int,
                     rng: np.random.Generator | None = None) -> Controller:
-    """The controller ``cfg.kind``; ``rng`` feeds pf_jacobian's filter (its own stream)."""
-    if cfg.kind == "mpc":
-        return MPCController(mpc, dims)
-    if cfg.kind == "pf_jacobian":
-        from selfid_cli.core.pfjacobian import PFJacobianController
-        return PFJacobianController(cfg, dims, rng if rng is not None else np.random.default_rng(0))
-    return (BroydenController if cfg.kind == "broyden" else JacobianController)(cfg, l, dims)
+    """The controller ``cfg.kind`` (CONTROLLERS); ``rng`` is its own random stream (pf_jacobian's
+    filter). An unknown name is refused with the known ones, never replaced by another."""
+    try:
+        factory = CONTROLLERS[cfg.kind]
+    except KeyError:
+        raise ValueError(f"unknown controller {cfg.kind!r} (known: {', '.join(CONTROLLERS)})") from None
+    return factory(cfg, mpc, l, dims, rng if rng is not None else np.random.default_rng(0))

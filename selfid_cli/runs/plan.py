@@ -10,14 +10,12 @@ saving; see selfid_cli/runs/lifecycle.py). ``explore``, ``trace`` and ``transfer
 from __future__ import annotations
 
 import dataclasses
-import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from selfid_cli.config import run as configmod
 from selfid_cli.config.trajectory_file import load_trajectory
-from selfid_cli.core.controllers import ControllerKind
 from selfid_cli.core.loop import split_initial
 from selfid_cli.core.trajectory import Trajectory
 from selfid_cli.errors import UserError
@@ -121,7 +119,7 @@ def _with_controller(cfg: configmod.RunConfig, controller: str | None) -> config
         return cfg
     alg = cfg.algorithm
     return dataclasses.replace(cfg, algorithm=dataclasses.replace(
-        alg, controller=dataclasses.replace(alg.controller, kind=typing.cast(ControllerKind, controller))))
+        alg, controller=dataclasses.replace(alg.controller, kind=controller)))
 
 
 def _trajectory(spec: str, cfg: configmod.RunConfig, mode: str | None, scale: float) -> Trajectory:

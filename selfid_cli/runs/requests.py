@@ -61,9 +61,9 @@ def _check_tracing(req: Any) -> None:
     if req.mode is not None and req.mode not in MODES:
         raise UserError(f"--mode must be one of {', '.join(MODES)}, got {req.mode!r}")
     if req.controller is not None:
-        from selfid_cli.core.controllers import CONTROLLER_KINDS
-        if req.controller not in CONTROLLER_KINDS:
-            raise UserError(f"--controller must be one of {', '.join(CONTROLLER_KINDS)}, got {req.controller!r}")
+        from selfid_cli.core.controllers import CONTROLLERS
+        if req.controller not in CONTROLLERS:
+            raise UserError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {req.controller!r}")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
