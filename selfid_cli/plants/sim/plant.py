@@ -85,9 +85,9 @@ class SimPlant(PlantBase):
         self._qvel_tol = cfg.physics.settle_velocity
         # step_end: a servo reports Moving above this tendon speed, m/s (1 rev/min = 6 deg/s of spool)
         self._moving_m_s = cfg.effects.step_end.moving_threshold_rpm * 6.0 * cfg.actuator.mm_per_unit / 1000.0
-        self._lower = np.zeros(2)
+        self._lower = np.zeros(CONTROLS)
         self._upper = np.full(2, cfg.actuator.target_max_units)
-        self._targets = np.zeros(2)
+        self._targets = np.zeros(CONTROLS)
         self._force6 = np.zeros(6)
         self.last_settle_steps = 0
         self._steps = 0
@@ -96,7 +96,7 @@ class SimPlant(PlantBase):
             self._events.setdefault(ev.at_step, []).append(ev)
         # effects 8-11 and fixed stepping: their own stream, spawned only when they apply
         self._real = Realism(cfg, self.model, self._obj_body, np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 0x2EA1))) if Realism.applies(cfg) else None
-        self._spool_goal = np.zeros(2)
+        self._spool_goal = np.zeros(CONTROLS)
         self._play = (ServoPlay(cfg.effects.servo.backlash_units, cfg.effects.servo.deadband_units)
                       if cfg.on("servo") else None)
         self.grasp_reused = False  # was the start grasp copied from this process's memo (grasp.py)?
@@ -239,7 +239,7 @@ class SimPlant(PlantBase):
     def contact_forces(self) -> np.ndarray:
         """The normal force each finger (A, the thumb) presses on the object with, N (2,)."""
         m, d = self.model, self.data
-        out = np.zeros(2)
+        out = np.zeros(CONTROLS)
         for i in range(d.ncon):
             c = d.contact[i]
             b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
@@ -312,12 +312,12 @@ class SimPlant(PlantBase):
 
     def _step_real(self, applied: np.ndarray) -> tuple[str, ...]:
         """A step with effects 8-11 or fixed stepping (realism.py)."""
-        real, fixed, m = self._real, self.cfg.stepping.mode == "fixed", self.model
+        real = self._real
         assert real is not None
         before = self.pom_world().copy()
-        slip = real.before_step(self.data, m.joint("obj_y").qposadr[0])
+        slip = real.before_step(self.data)
         self._apply_targets()
-        if fixed:
+        if real.fixed:
             self.last_settle_steps = real.run_fixed(self.data, self._spool_goal, self.cfg.actuator.mm_per_unit)
         elif self.cfg.on("step_end"):
             self._settle_as_the_hand(applied)

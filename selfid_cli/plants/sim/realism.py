@@ -25,7 +25,7 @@ import math
 import mujoco
 import numpy as np
 
-from selfid_cli.plants.sim.config import SimConfig
+from selfid_cli.plants.sim.config import CONTROLS, SimConfig
 
 NEW_EFFECTS = ("sensing", "tension_friction", "stick_slip", "creep")
 REFERENCE_TENSION_N = 30.0  # creep's rate is given at this tension (a start grasp's: docs/sim.md)
@@ -49,11 +49,19 @@ class Realism:
     def __init__(self, cfg: SimConfig, model: mujoco.MjModel, obj_body: int, ss: np.random.SeedSequence):
         self.cfg, self.model = cfg, model
         self.rng = np.random.default_rng(ss)
-        self.state = RealismState(np.zeros(2), None, None, np.zeros(3), np.zeros(3), {})
+        self.state = RealismState(np.zeros(CONTROLS), None, None, np.zeros(3), np.zeros(3), {})
         self._obj_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == obj_body]
         self._mu0 = model.geom_friction[self._obj_geoms, 0].copy()
         self._tendon_fl0 = model.tendon_frictionloss.copy()
-        self._fixed = cfg.stepping.mode == "fixed"
+        self._y_adr = int(model.joint("obj_y").qposadr[0])
+        # what stays put for the plant's life, worked out once rather than every step
+        self.fixed = cfg.stepping.mode == "fixed"
+        self._on = {e: cfg.on(e) for e in NEW_EFFECTS}
+        stp, ph = cfg.stepping, cfg.physics
+        chunk = ph.settle_chunk
+        self._period_steps = max(chunk, int(round(stp.period_ms / 1000.0 / ph.timestep_s / chunk)) * chunk)
+        self._latency_steps = int(round(stp.latency_ms / 1000.0 / ph.timestep_s))
+        self._alpha = 1.0 - math.exp(-chunk * ph.timestep_s / max(stp.servo_tau_ms / 1000.0, 1e-9))
 
     @staticmethod
     def applies(cfg: SimConfig) -> bool:
@@ -64,24 +72,24 @@ class Realism:
         """Action units to take off the spools' targets: the tendons' creep."""
         return self.state.creep_units
 
-    def before_step(self, data: mujoco.MjData, y_adr: int) -> str | None:
+    def before_step(self, data: mujoco.MjData) -> str | None:
         """Friction from tension, a breakaway drawn, and maybe a slip at the step's start (the
         step's physics then catches the object); returns what slipped."""
         cfg, m, st = self.cfg, self.model, self.state
-        if cfg.on("tension_friction"):
+        if self._on["tension_friction"]:
             frac = cfg.effects.tension_friction.tension_fraction
             m.tendon_frictionloss[:] = self._tendon_fl0 + frac * np.abs(data.actuator_force)
-        if cfg.on("stick_slip") and cfg.effects.stick_slip.breakaway_spread > 0:
-            s = cfg.effects.stick_slip.breakaway_spread
-            m.geom_friction[self._obj_geoms, 0] = self._mu0 * math.exp(s * float(self.rng.standard_normal()))
-        if cfg.on("stick_slip"):
+        if self._on["stick_slip"]:
             ss = cfg.effects.stick_slip
+            if ss.breakaway_spread > 0:
+                m.geom_friction[self._obj_geoms, 0] = \
+                    self._mu0 * math.exp(ss.breakaway_spread * float(self.rng.standard_normal()))
             if self.rng.random() < ss.slip_per_step and ss.slip_mm > 0:
                 # along the pads (the world's y: across them the springs would push it back), the
                 # way the object last moved along them (else either way)
                 way = float(np.sign(st.last_motion[1])) or float(self.rng.choice((-1.0, 1.0)))
                 length = float(self.rng.exponential(ss.slip_mm))
-                data.qpos[y_adr] += way * length / 1000.0
+                data.qpos[self._y_adr] += way * length / 1000.0
                 mujoco.mj_forward(m, data)
                 return f"slip of {length:.2f} mm"
         return None
@@ -90,14 +98,11 @@ class Realism:
     def run_fixed(self, data: mujoco.MjData, ctrl_units: np.ndarray, mm_per_unit: float) -> int:
         """One period of the command loop: the spools move toward ``ctrl_units`` (after the
         latency) with the servos' first-order lag, chunk by chunk; returns physics steps."""
-        st, stp, ph = self.state, self.cfg.stepping, self.cfg.physics
+        st = self.state
         if st.spools is None:  # the first step: the spools where the grasp left them
             st.spools = data.ctrl * 1000.0 / mm_per_unit
             st.pending = st.spools.copy()
-        chunk = ph.settle_chunk
-        n_total = max(chunk, int(round(stp.period_ms / 1000.0 / ph.timestep_s / chunk)) * chunk)
-        latency = int(round(stp.latency_ms / 1000.0 / ph.timestep_s))
-        alpha = 1.0 - math.exp(-chunk * ph.timestep_s / max(stp.servo_tau_ms / 1000.0, 1e-9))
+        chunk, n_total, latency, alpha = self.cfg.physics.settle_chunk, self._period_steps, self._latency_steps, self._alpha
         n = 0
         while n < n_total:
             goal = st.pending if n < latency else ctrl_units
@@ -115,16 +120,16 @@ class Realism:
         cfg, st = self.cfg, self.state
         if np.linalg.norm(moved_mm[:2]) > 1e-6:
             st.last_motion = moved_mm.copy()
-        if cfg.on("creep"):
+        if self._on["creep"]:
             cr = cfg.effects.creep
             mm = cr.rate_mm_per_min / 60.0 * duration_s * np.abs(data.actuator_force) / REFERENCE_TENSION_N
             st.creep_units = st.creep_units + mm / cfg.actuator.mm_per_unit
             if cr.hunting_units > 0:
-                st.creep_units = st.creep_units + cr.hunting_units * self.rng.standard_normal(2)
+                st.creep_units = st.creep_units + cr.hunting_units * self.rng.standard_normal(CONTROLS)
 
     def sense(self, z: np.ndarray) -> np.ndarray:
         """The measured POM with a real camera's noise added (effect 8)."""
-        if not self.cfg.on("sensing"):
+        if not self._on["sensing"]:
             return z
         se, st = self.cfg.effects.sensing, self.state
         if se.wander_mm > 0:
