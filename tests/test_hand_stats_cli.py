@@ -66,6 +66,9 @@ def test_hand_stats_of_the_reference_and_of_sim_logs_side_by_side(tmp_path, cli)
     assert res["reference"]["median"]["response_mm"] == pytest.approx(0.2, rel=0.05)
     r = res["runs"]["sim:ideal"]["ratio_to_reference"]["response_mm"]
     assert r == pytest.approx(ideal["response_mm"] / res["reference"]["median"]["response_mm"])
+    # the report reads a characterize log too: its script's parts are no plant events
+    code, out, err = cli("report", log, "--out", tmp_path / "rep")
+    assert code == 0, err
 
 
 @pytest.mark.parametrize("args, says", [

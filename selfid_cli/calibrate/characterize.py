@@ -91,7 +91,7 @@ def run(plant: Plant, steps: list[ScriptStep], sink: Callable[[Record], None],
     for t, step in enumerate(steps):
         if step.part != part:
             part = step.part
-            sink(EventRecord(t, EventKind.PLANT_EVENT, f"characterize: {part}", {"part": part}))
+            sink(EventRecord(t, EventKind.SCRIPT_PART, f"characterize: {part}", {"part": part}))
         lo, hi = plant.headroom()
         u = np.clip(step.u, lo, hi)
         try:

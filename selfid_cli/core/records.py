@@ -54,6 +54,7 @@ class EventKind(enum.StrEnum):
     UPDATE_TRIGGERED = "update_triggered"
     TRACE_FINISHED = "trace_finished"
     TRACE_FAILED = "trace_failed"
+    SCRIPT_PART = "script_part"              # `hardware characterize`: the part of its script that begins
     INTERRUPTED = "interrupted"
     DATASET_RECOVERED = "dataset_recovered"  # points of runs that never saved, back from the journal
     PLANT_EVENT = "plant_event"

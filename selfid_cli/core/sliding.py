@@ -21,11 +21,11 @@ slides (tests/test_sliding.py).
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg.lapack import dtrtrs
 
 
 def _solve_lower(L: np.ndarray, b: np.ndarray, trans: bool = False) -> np.ndarray:
     """L x = b (or L^T x = b with ``trans``) for a lower triangular, C-ordered L; b (n,) or (n, c)."""
-    from scipy.linalg.lapack import dtrtrs
     x, info = dtrtrs(L.T, b, lower=0, trans=0 if trans else 1)
     if info != 0:
         raise np.linalg.LinAlgError(f"dtrtrs: info {info}")

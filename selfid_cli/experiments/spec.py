@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 from selfid_cli.config.resources import resolve
 from selfid_cli.config.run import apply_paths
+from selfid_cli.config.trajectory_file import MODES
 from selfid_cli.config.typedyaml import build, load_yaml
 from selfid_cli.core.params import ParamError, param, params
 from selfid_cli.errors import ConfigError, UserError
@@ -169,7 +170,7 @@ def load_experiment(name_or_path: str) -> tuple[Experiment, Path]:
                     problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
                     raise doc.error((*key, "axes", ax), f"{v!r}: {problem}") from None
         for m in getattr(block, "mode", ()):
-            if m not in ("", "path", "waypoints"):
+            if m not in ("", *MODES):
                 raise doc.error((*key, "mode"), f"unknown mode {m!r} (path, waypoints, or '' for the file's)")
     sources, todo = cells(exp)
     seen: set[str] = set()

@@ -25,6 +25,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from selfid_cli.config import run as configmod
+from selfid_cli.config.trajectory_file import MODES
 from selfid_cli.errors import UserError
 
 ConfigArg = str | configmod.RunConfig | None  # a config file, a built configuration, or neither
@@ -32,7 +33,6 @@ ConfigArg = str | configmod.RunConfig | None  # a config file, a built configura
 MAX_SEED = 2 ** 63 - 1
 MAX_INITIAL = 10_000
 MAX_SCALE = 1000.0
-MODES = ("path", "waypoints")
 
 
 def _check_common(req: Any) -> None:

@@ -76,7 +76,7 @@ class MotionWatch:
         self.path_units, self.still_actions, self.should_move = path_units, still_actions, should_move
         self._start: np.ndarray | None = None  # where the run began
         self._prev: np.ndarray | None = None   # the last observation
-        self._applied = np.zeros(2)             # applied since the last observation
+        self._applied: np.ndarray | float = 0.0   # applied since the last observation (C,)
         self._path = 0.0                        # applied motion since the run began, until the first motion
         self._first = True                      # the tag has not moved yet
         self._far = 0.0                         # the farthest it has been from the start meanwhile
@@ -102,7 +102,7 @@ class MotionWatch:
         """None, or why the run stops."""
         z = np.asarray(z, dtype=float)[:2]
         self._n += 1
-        a, self._applied = float(np.linalg.norm(self._applied)), np.zeros(2)
+        a, self._applied = float(np.linalg.norm(self._applied)), 0.0
         self.path = None
         if self._start is None or self._prev is None:
             self._start = self._prev = z.copy()
