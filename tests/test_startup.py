@@ -1,5 +1,5 @@
 """What a sim trace imports: not what it does not use (joblib, the hardware backend, the tag
-tracker, rich's progress bar under -q, scikit-learn)."""
+tracker, rich under -q, scikit-learn, pydantic: typer below 0.29 checks parameters without it)."""
 
 import subprocess
 import sys
@@ -12,7 +12,7 @@ try:
 except SystemExit as exc:
     assert exc.code == 0, exc.code
 print(' '.join(sorted(m for m in sys.modules if m.startswith(
-    ('joblib', 'selfid_cli.plants.hardware', 'selfid_cli.plants.sim.camera', 'sklearn', 'rich.progress')))))
+    ('joblib', 'selfid_cli.plants.hardware', 'selfid_cli.plants.sim.camera', 'sklearn', 'rich', 'pydantic')))))
 print('selfid_cli.plants.sim.plant' in sys.modules)
 """
 

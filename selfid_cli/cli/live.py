@@ -9,10 +9,12 @@ subscribes, at most the given seconds.
 from __future__ import annotations
 
 import math
-
-from rich.console import Console
+from typing import TYPE_CHECKING
 
 from selfid_cli.errors import UserError
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 LIVE_WAIT = 60.0  # seconds --live-wait holds a run for a client by default
 

@@ -12,10 +12,10 @@ import signal
 import sys
 
 import typer
-from rich.console import Console
 
 from selfid_cli import __version__
 from selfid_cli.calibrate import cli as calibrate_cli
+from selfid_cli.cli.console import console
 from selfid_cli.cli.live import LIVE_WAIT, live_port, optional_values
 from selfid_cli.cli.live import run as live_run
 from selfid_cli.config.resources import shipped_names
@@ -41,8 +41,8 @@ app.add_typer(hardware_app, name="hardware")
 app.add_typer(session_app, name="session")
 calibrate_cli.register(app, hardware_app)
 
-out = Console(highlight=False, soft_wrap=True)
-err = Console(stderr=True, highlight=False, soft_wrap=True)
+out = console(highlight=False, soft_wrap=True)
+err = console(stderr=True, highlight=False, soft_wrap=True)
 
 TRAJECTORIES = ", ".join(shipped_names("trajectories"))
 OBJECTS = ("a shipped name (pill_bottle, mustard_bottle, apple, orange_cube, toy_airplane), a generated one "
@@ -103,7 +103,7 @@ def _finish(outcome, as_json: bool = False) -> None:
             print(summary_json(outcome), flush=True)  # plain print: rich would wrap or style it
         else:
             for line in summary_lines(outcome):
-                out.print(line)
+                print(line, flush=True)  # plain text: rich would read brackets in a path as markup
     late = outcome.late_signal or signals.take()
     if outcome.signal is not None:  # the run was stopped by it, and saved
         if outcome.signal != signal.SIGINT:

@@ -1,0 +1,26 @@
+"""The command line's consoles (rich), each made at its first use: a command that prints only
+plain lines -- a trace's summary under -q -- does not import rich (about 30 ms of its start)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, cast
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+
+class _OnFirstUse:
+    def __init__(self, options: dict[str, Any]):
+        self._options = options
+        self._console: Console | None = None
+
+    def __getattr__(self, name: str) -> Any:  # only for what is not set in __init__
+        if self._console is None:
+            from rich.console import Console
+            self._console = Console(**self._options)
+        return getattr(self._console, name)
+
+
+def console(**options: Any) -> Console:
+    """A rich ``Console(**options)``, made when first used."""
+    return cast("Console", _OnFirstUse(options))
