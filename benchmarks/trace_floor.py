@@ -8,16 +8,28 @@ builds the trace's model and runs the trace's physics steps.
 2. Timed, interleaved, ``--repeats`` times: ``python -c pass``; the floor process (import numpy
    and mujoco, compile the MJCF, then for each recorded call set the state and step as many
    steps: the same physics, contact for contact, without the algorithm, session or log); and
-   `selfid trace square` on a fresh copy of the session (compiled bytecode cached, as after a
-   first command). Prints the medians and the trace's ratio to the floor (goal: at most 1.5x).
+   `selfid trace square` on a fresh copy of the session. Prints the medians of wall and CPU
+   time (user + system, the process's own: less sensitive than the wall to other load on the
+   machine) and the trace's ratio to the floor (goal: at most 1.5x), and the load average.
 
-    .venv/bin/python benchmarks/trace_floor.py [--repeats 5] [--trajectory square]
+Bytecode: by default every process reuses compiled modules from a temporary folder
+(PYTHONPYCACHEPREFIX, warmed by an untimed round), as an installed or editable package does
+after its first command. ``--no-bytecode`` sets PYTHONDONTWRITEBYTECODE=1 as this sandbox does:
+selfid's own modules (an editable install's) are then compiled from source in every process,
+the libraries' came compiled with their install (the floor imports no selfid module).
+
+``--before PATH[:PATH...]`` adds a second trace, interleaved with the others, whose imports look
+in these folders first (PYTHONPATH): a checkout of the code before a change, and the libraries it
+ran with (e.g. a folder with another typer unpacked).
+
+    .venv/bin/python benchmarks/trace_floor.py [--repeats 5] [--trajectory square] [--no-bytecode] [--before PATHS]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -55,6 +67,7 @@ except SystemExit as exc:
 assert len(set(xml)) == 1, "one model"
 np.savez(out, states=np.array(states), steps=np.array(steps))
 open(out + ".xml", "w").write(xml[0])
+open(out + ".modules", "w").write(" ".join(sorted(m for m in sys.modules if m.startswith("selfid_cli."))))
 print(sum(steps), len(steps))
 """
 
@@ -72,23 +85,33 @@ for s, n in zip(rec["states"], rec["steps"].tolist()):
 """
 
 
-def wall(cmd: list[str], env: dict, cwd: Path) -> float:
+def timed(cmd: list[str], env: dict, cwd: Path) -> tuple[float, float]:
+    """(wall s, CPU s: user + system of the process)"""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     res = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True)
     dt = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if res.returncode != 0:
         raise SystemExit(f"{' '.join(cmd[:4])}: exit {res.returncode}\n{res.stderr[-3000:]}")
-    return dt
+    return dt, r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--trajectory", default="square")
+    ap.add_argument("--no-bytecode", action="store_true", help="compile selfid's modules from source in every process")
+    ap.add_argument("--before", default="", help="folders (os.pathsep-separated) put first on PYTHONPATH for a second trace")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="selfid-floor-"))
-    env = {**os.environ, "PYTHONPYCACHEPREFIX": str(tmp / "pycache"), "MUJOCO_GL": "disable"}
-    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    if args.no_bytecode:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.pop("PYTHONPYCACHEPREFIX", None)
+    else:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
     py = sys.executable
     try:
         explored = tmp / "explored"
@@ -108,33 +131,53 @@ def main() -> None:
         if res.returncode != 0:
             raise SystemExit(f"recording the trace's physics failed:\n{res.stderr[-3000:]}")
         n_steps, n_calls = (int(v) for v in res.stdout.split()[-2:])
-        imports = ("import numpy, mujoco, selfid_cli.cli.main, selfid_cli.runs.plan, selfid_cli.runs.lifecycle, selfid_cli.store.session, "
-                   "selfid_cli.logs.writer, selfid_cli.plants.sim.backend, selfid_cli.plants.sim.plant, typer, rich.console")
+        # every selfid module the trace loaded (typer, yaml, mcap and the rest come with them)
+        imports = "import numpy, mujoco, " + ", ".join((tmp / "rec.modules").read_text().split())
         cases = {"python -c pass": [py, "-c", "pass"],
                  "import numpy, mujoco": [py, "-c", "import numpy, mujoco"],
                  "the trace's imports": [py, "-c", imports],
                  "floor (numpy, mujoco, model, physics)": [py, "-c", FLOOR, str(tmp / "rec")],
                  f"selfid trace {args.trajectory}": trace}
+        envs = {name: env for name in cases}
+        before = "the trace before (--before)"
+        if args.before:  # run just before the trace, which stays the last (its manifest is read below)
+            last = cases.popitem()
+            cases[before] = trace
+            cases[last[0]] = last[1]
+            envs[before] = {**env, "PYTHONPATH": os.pathsep.join(
+                [str(Path(p).resolve()) for p in args.before.split(os.pathsep)] + [env.get("PYTHONPATH", "")]).rstrip(os.pathsep)}
         times: dict[str, list[float]] = {k: [] for k in cases}
+        cpus: dict[str, list[float]] = {k: [] for k in cases}
+        load0 = os.getloadavg()
         for r in range(args.repeats + 1):  # the first round untimed (bytecode, caches)
             for name, cmd in cases.items():
                 if cmd is trace:
                     fresh()
-                dt = wall(cmd, env, tmp)
+                dt, cpu = timed(cmd, envs[name], tmp)
                 if r:
                     times[name].append(dt)
+                    cpus[name].append(cpu)
+        load1 = os.getloadavg()
         med = {k: statistics.median(v) for k, v in times.items()}
+        cmed = {k: statistics.median(v) for k, v in cpus.items()}
+        print(f"bytecode: {'selfid compiled from source in every process' if args.no_bytecode else 'cached'}; "
+              f"load average (1 min) {load0[0]:.2f} at the start, {load1[0]:.2f} at the end, on {os.cpu_count()} cores")
         print(f"the trace's physics: {n_steps} steps in {n_calls} calls of mj_step; medians of {args.repeats}, interleaved")
-        print(f"{'process':40s} {'median s':>9s} {'min s':>7s}")
+        print(f"{'process':40s} {'wall s':>8s} {'min s':>7s} {'CPU s':>7s}")
         for name, t in times.items():
-            print(f"{name:40s} {med[name]:9.3f} {min(t):7.3f}")
-        floor = med["floor (numpy, mujoco, model, physics)"]
+            print(f"{name:40s} {med[name]:8.3f} {min(t):7.3f} {cmed[name]:7.3f}")
+        fl = "floor (numpy, mujoco, model, physics)"
+        floor = med[fl]
         tr = med[f"selfid trace {args.trajectory}"]
-        print(f"trace / floor: {tr / floor:.2f}x (goal: at most 1.5x); the trace's time above the floor: {tr - floor:.3f} s")
+        print(f"trace / floor: {tr / floor:.2f}x wall (goal: at most 1.5x), {cmed[f'selfid trace {args.trajectory}'] / cmed[fl]:.2f}x "
+              f"CPU; the trace's wall above the floor: {tr - floor:.3f} s")
+        if args.before:
+            print(f"before / floor: {med[before] / floor:.2f}x wall, {cmed[before] / cmed[fl]:.2f}x CPU; before / now: "
+                  f"{med[before] / tr:.2f}x wall, {cmed[before] / cmed[f'selfid trace {args.trajectory}']:.2f}x CPU")
         import json
         metrics = json.loads((session / "manifest.json").read_text())["runs"][-1]["metrics"]
         extra = med["the trace's imports"] - med["import numpy, mujoco"]
-        print(f"where it goes (the last trace's own timers, and the imports' medians): imports beyond numpy and mujoco "
+        print(f"where it goes (the last trace's own timers, and the imports' medians): its imports beyond numpy and mujoco "
               f"{extra:.3f} s; MPC {metrics['time_mpc_s']:.3f} s, fits and online updates {metrics['time_fit_s']:.3f} s, "
               f"plant {metrics['time_plant_s']:.3f} s (physics and the rest of the plant's step); the rest (building the plant and settling "
               f"its grasp, command parsing, session files, log) {tr - med['import numpy, mujoco'] - extra - metrics['time_mpc_s'] - metrics['time_fit_s'] - metrics['time_plant_s']:.3f} s")

@@ -193,3 +193,16 @@ def test_the_files_hold_no_pickle(toy_session):
                     a = np.lib.format.read_array(io.BytesIO(zf.read(member)), allow_pickle=False)
                     assert not a.dtype.hasobject
     assert os.path.getsize(s / "model.npz") > 0
+
+
+def test_the_recorded_versions_are_importlib_metadatas():
+    from importlib import metadata
+
+    from selfid_cli.store import durable
+
+    for lib in (*durable.LIBRARIES, "pip", "no-such-distribution-here"):
+        try:
+            expected = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            expected = None
+        assert durable.version_of(lib) == expected, lib

@@ -26,6 +26,7 @@ import platform
 import tempfile
 import threading
 from collections.abc import Iterator
+from email.parser import HeaderParser
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -41,20 +42,28 @@ def now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
+def version_of(lib: str) -> str | None:
+    """What ``importlib.metadata.version(lib)`` gives (None: not installed): the Version header
+    of the distribution's metadata file, read by the headers alone -- ``metadata.version`` parses
+    the long description after them too (mujoco's 230 kB: about 8 ms)."""
+    try:
+        dist = metadata.distribution(lib)
+    except metadata.PackageNotFoundError:
+        return None
+    text = dist.read_text("METADATA") or dist.read_text("PKG-INFO")
+    return HeaderParser().parsestr(text)["Version"] if text else dist.version
+
+
 @functools.cache
 def _versions() -> tuple[tuple[str, str | None], ...]:
     out: dict[str, str | None] = {"selfid": __version__, "python": platform.python_version()}
     for lib in LIBRARIES:
-        try:
-            out[lib] = metadata.version(lib)
-        except metadata.PackageNotFoundError:
-            out[lib] = None
+        out[lib] = version_of(lib)
     return tuple(out.items())
 
 
 def versions() -> dict:
-    """selfid's, Python's and each library's version (None: not installed); read once a process
-    (importlib.metadata parses every package's METADATA file: 2-3 ms a library)."""
+    """selfid's, Python's and each library's version (None: not installed); read once a process."""
     return dict(_versions())
 
 
