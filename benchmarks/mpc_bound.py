@@ -16,7 +16,9 @@ plus, per step, L Q C normal draws and O(Q L (C + D)) elementwise work in mpc_st
 n = 2000 step's kernel matrix, 50 x 2000, in cache), Generator.normal of as many draws. The
 bound is the sum of each count over its rate; "measured / bound" is how many times slower the
 step (its median) runs than its arithmetic at those rates. Beside it, the time of the step's
-2 L predict calls alone and of one call, to show where the rest goes.
+2 L predict calls alone and of one call, to show where the rest goes, and the step's fixed
+cost: the same step with one rollout (Q = 1), whose numpy calls are the same ones, each on 1/Q
+of the data -- what no faster arithmetic takes off.
 
     .venv/bin/python benchmarks/mpc_bound.py [--quick] [--sizes 20,2000]
 """
@@ -24,6 +26,7 @@ step (its median) runs than its arithmetic at those rates. Beside it, the time o
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -136,7 +139,7 @@ def main() -> None:
         bounds = (np.full(2, -50.0), np.full(2, 50.0))
         print(f"{'n':>5s} {'matmul flops':>13s} {'exps':>8s} {'bound ms':>9s} {'step p50 ms':>12s} "
               f"{'measured / bound':>17s} {'2L predicts ms':>15s} {'one predict us':>15s} {'its bound us':>13s}")
-        parts, gaps, owns = [], [], []
+        parts, gaps, owns, fixeds = [], [], [], []
         for n in sizes:
             m = model(n)
             C, D = 2, m.dims
@@ -151,7 +154,8 @@ def main() -> None:
             dZ = W[1] - res.rollouts_z[:, 0]  # and motions as its first inverse call asks for
             own = own_exp_rate(m, U, dZ, reps)  # exp on the arguments this step takes (may underflow: slower)
             bound_own = bound + c["exp"] / own - c["exp"] / r["exp"]
-            step, calls = [], []
+            step, calls, fixed = [], [], []
+            p1 = dataclasses.replace(p, Q=1)
             for _ in range(reps):  # interleaved: load changes hit both alike
                 t0 = time.perf_counter()
                 mpc_step(m, z, W, p, rng, bounds)
@@ -159,14 +163,21 @@ def main() -> None:
                 for _ in range(L):  # the step's 2 L model calls alone, on inputs of the same shapes
                     m.inverse(dZ)
                     m.forward(U)
+                t2 = time.perf_counter()
+                mpc_step(m, z, W, p1, rng, bounds)  # one rollout: the same numpy calls on 1/Q of the data
                 step.append(t1 - t0)
-                calls.append(time.perf_counter() - t1)
+                calls.append(t2 - t1)
+                fixed.append(time.perf_counter() - t2)
             one = np.median(calls) / (2 * L)
             one_bound = ((2 * Q * C * n + 2 * Q * n * D + 2 * Q * C * D) / r["matmul"] + Q * n / r["exp"]
                          + (2 * Q * n + 4 * Q * C + 2 * Q * D) / r["elementwise"])
             p50 = float(np.median(step))
             parts.append(f"n = {n}: " + ", ".join(f"{k} {c[k] / r[k] * 1e6:.1f}" for k in c))
             gaps.append(f"n = {n}: {(p50 - bound) * 1e6:.0f} us = {(p50 - bound) / _rates.call:.0f} calls")
+            f50 = float(np.median(fixed))
+            fixeds.append(f"n = {n}: {f50 * 1e6:.0f} us with one rollout ({f50 / p50:.0%} of the step's time, "
+                          f"{f50 / (p50 - bound):.0%} of its time above the bound); bound + that = "
+                          f"{(bound + f50) * 1e3:.4f} ms against the step's {p50 * 1e3:.4f} ms")
             owns.append(f"n = {n}: exp {own / 1e6:.0f} M/s on the step's own arguments, bound {bound_own * 1e3:.4f} ms, "
                         f"measured / bound {p50 / bound_own:.1f}")
             print(f"{n:5d} {c['matmul']:13.3g} {c['exp']:8.3g} {bound * 1e3:9.4f} {p50 * 1e3:12.4f} "
@@ -175,6 +186,8 @@ def main() -> None:
         print("the step's time above its bound, in numpy calls' fixed cost (a call on one double): "
               + "; ".join(gaps))
         print("with exp priced on the arguments the step computes: " + "; ".join(owns))
+        print("the step's fixed cost, measured: the same step with Q = 1 rollout (the same numpy calls, each on "
+              "1/Q of the arithmetic): " + "; ".join(fixeds))
 
 
 if __name__ == "__main__":

@@ -282,7 +282,8 @@ class GPMap:
         a -= self._o
         e = a @ self._T2
         e += self._tn
-        e -= (a * a).sum(axis=1)[:, None]
+        a *= a
+        e -= np.add.reduce(a, axis=1, keepdims=True)  # what .sum(axis=1) does, without its Python layer
         np.exp(e, out=e)
         out = e @ self._W
         out += X @ self._B

@@ -117,21 +117,24 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
             noise = rng.normal(0.0, std, size=(L, Q, C)) if std > 0 else None
         if noise is not None:
             u += noise[k]
+        # clipping as np.clip does it, max then min, by the two ufuncs (np.clip's own Python
+        # layer costs more than both at these sizes)
         if trust is not None:
-            np.clip(u, -trust, trust, out=u)
+            np.minimum(np.maximum(u, -trust, out=u), trust, out=u)
         if clip:  # what is left of the headroom after this rollout's earlier controls
             assert bounds is not None  # clip implies bounds
             if spent is None:
-                np.clip(u, bounds[0], bounds[1], out=u)
+                np.minimum(np.maximum(u, bounds[0], out=u), bounds[1], out=u)
                 spent = u.copy()
             else:
-                np.clip(u, bounds[0] - spent, bounds[1] - spent, out=u)
+                np.minimum(np.maximum(u, bounds[0] - spent, out=u), bounds[1] - spent, out=u)
                 spent += u
         us[:, k] = u
-        zs[:, k + 1] = model.forward(u) + zs[:, k]
+        np.add(model.forward(u), zs[:, k], out=zs[:, k + 1])
     assert us is not None  # L >= 1: the loop above ran
     diff = zs - waypoints[idx_cost]
-    costs = np.sqrt((diff * diff).sum(axis=-1)).sum(axis=1)  # Eq. 9
+    diff *= diff
+    costs = np.add.reduce(np.sqrt(np.add.reduce(diff, axis=-1)), axis=1)  # Eq. 9
     if uncertainty is not None and params.uncertainty_weight > 0:
         costs += params.uncertainty_weight * uncertainty(us.reshape(Q * L, -1)).reshape(Q, L).sum(axis=1)
     best = int(np.argmin(costs))

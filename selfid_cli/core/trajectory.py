@@ -99,8 +99,9 @@ def nearest_waypoint(z: np.ndarray, waypoints: np.ndarray) -> int:
     Only the first ``waypoints.shape[1]`` coordinates of z are used.
     """
     d = waypoints.shape[1]
-    dist = np.linalg.norm(waypoints - np.asarray(z, dtype=float)[:d], axis=1)
-    return int(np.argmin(dist))
+    diff = waypoints - np.asarray(z, dtype=float)[:d]
+    diff *= diff  # np.linalg.norm(axis=1) of real values, without its Python layer: the same numbers
+    return int(np.argmin(np.sqrt(np.add.reduce(diff, axis=1))))
 
 
 def point_error(z: np.ndarray, x: np.ndarray) -> float:
