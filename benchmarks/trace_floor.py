@@ -28,6 +28,7 @@ ran with (e.g. a folder with another typer unpacked).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import shutil
@@ -82,6 +83,48 @@ spec = mujoco.mjtState.mjSTATE_INTEGRATION
 for s, n in zip(rec["states"], rec["steps"].tolist()):
     mujoco.mj_setState(m, d, s, spec)
     mujoco.mj_step(m, d, nstep=n)
+"""
+
+
+PHASES = """
+import json, os, sys, time
+T0 = time.perf_counter()
+import numpy, mujoco
+T1 = time.perf_counter()
+for m in sys.argv[2].split():
+    __import__(m)
+T2 = time.perf_counter()
+import selfid_cli.cli.main as climain, selfid_cli.runs.plan as plan, selfid_cli.runs.lifecycle as lc
+import selfid_cli.plants.sim.plant as sp, selfid_cli.core.online as online, selfid_cli.core.controllers as ctl
+import selfid_cli.logs.writer as writer
+acc, cnt, first = {}, {}, {}
+def wrap(owner, name, label):
+    f = getattr(owner, name)
+    def w(*a, **k):
+        first.setdefault(label, time.perf_counter())
+        t = time.perf_counter()
+        try:
+            return f(*a, **k)
+        finally:
+            acc[label] = acc.get(label, 0.0) + time.perf_counter() - t
+            cnt[label] = cnt.get(label, 0) + 1
+    setattr(owner, name, w)
+for owner, name, label in [(plan, "run", "run"), (plan, "plan", "plan"), (lc, "_starting_point", "load"),
+                           (sp.SimPlant, "__init__", "plant"), (sp.SimPlant, "_start_grasp", "grasp"),
+                           (lc.CommandRun, "__enter__", "enter"), (lc.CommandRun, "body", "body"),
+                           (lc.CommandRun, "__exit__", "exit"), (sp.SimPlant, "execute", "execute"),
+                           (ctl.MPCController, "decide", "mpc"), (online.OnlineLearner, "after_step", "online"),
+                           (writer.McapLog, "__call__", "log"), (mujoco, "mj_step", "physics"), (os, "fsync", "fsync")]:
+    wrap(owner, name, label)
+t3 = time.perf_counter()
+try:
+    climain.main(sys.argv[3:])
+except SystemExit as exc:
+    assert exc.code == 0, exc.code
+t4 = time.perf_counter()
+acc.update(imports_numpy_mujoco=T1 - T0, imports_rest=T2 - T1, parse=first["run"] - t3, main=t4 - t3)
+acc["fsync_n"] = cnt.get("fsync", 0)
+print(json.dumps(acc))
 """
 
 
@@ -174,7 +217,39 @@ def main() -> None:
         if args.before:
             print(f"before / floor: {med[before] / floor:.2f}x wall, {cmed[before] / cmed[fl]:.2f}x CPU; before / now: "
                   f"{med[before] / tr:.2f}x wall, {cmed[before] / cmed[f'selfid trace {args.trajectory}']:.2f}x CPU")
-        import json
+        print(f"the trace's parts, in-process wall time (medians of {args.repeats} runs; the physics and the "
+              "start grasp's physics are in the floor too):")
+        parts = []
+        for _ in range(args.repeats):
+            fresh()
+            res = subprocess.run([py, "-c", PHASES, "", (tmp / "rec.modules").read_text(), *trace[3:]], env=env, cwd=tmp,
+                                 capture_output=True, text=True)
+            if res.returncode != 0:
+                raise SystemExit(f"the parts' probe failed:\n{res.stderr[-3000:]}")
+            parts.append(json.loads(res.stdout.splitlines()[-1]))
+        ph = {k: statistics.median(p.get(k, 0.0) for p in parts) for k in parts[0]}
+        rows = [
+            ("imports: numpy and mujoco (the floor's too)", ph["imports_numpy_mujoco"]),
+            ("imports: the rest (selfid, typer, yaml, mcap, ...)", ph["imports_rest"]),
+            ("command parsing (typer) up to the run", ph["parse"]),
+            ("plan: configuration, session, trajectory, provenance", ph["plan"]),
+            ("the session's dataset and model read", ph["load"]),
+            ("plant built (MJCF, compile: the floor's too), not its grasp", ph["plant"] - ph["grasp"]),
+            ("start grasp (its physics are the floor's)", ph["grasp"]),
+            ("run started: manifest, journal, log opened", ph["enter"]),
+            ("plant steps (their physics are the floor's)", ph["execute"]),
+            ("MPC (controller.decide)", ph["mpc"]),
+            ("online updates (after_step)", ph["online"]),
+            ("log records (JSON, MCAP chunks flushed)", ph["log"]),
+            ("the loop's own bookkeeping (body minus the above)",
+             ph["body"] - ph["execute"] - ph["mpc"] - ph["online"] - ph["log"]),
+            ("run ended: dataset, model, log closed, manifest, summary", ph["exit"]),
+            (f"  fsyncs, in the parts above ({int(ph['fsync_n'])})", ph["fsync"]),
+            ("all of mj_step (the floor's physics)", ph["physics"]),
+            ("main() in all", ph["main"]),
+        ]
+        for name, v in rows:
+            print(f"  {name:62s} {v * 1e3:8.1f} ms")
         metrics = json.loads((session / "manifest.json").read_text())["runs"][-1]["metrics"]
         extra = med["the trace's imports"] - med["import numpy, mujoco"]
         print(f"where it goes (the last trace's own timers, and the imports' medians): its imports beyond numpy and mujoco "
