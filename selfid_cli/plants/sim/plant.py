@@ -133,10 +133,12 @@ class SimPlant(PlantBase):
         cap = ph.max_settle_steps if cap is None else cap
         n = 0
         m, d = self.model, self.data
+        qvel = d.qvel  # a view of the data's velocities (mj_step writes them in place)
+        speed = np.empty_like(qvel)
         while n < cap:
             mujoco.mj_step(m, d, nstep=ph.settle_chunk)
             n += ph.settle_chunk
-            if np.max(np.abs(d.qvel)) < self._qvel_tol:
+            if np.abs(qvel, out=speed).max() < self._qvel_tol:  # np.max(np.abs(.)) without its Python layer
                 break
         self.last_settle_steps = n
         return n
