@@ -37,19 +37,25 @@ def wall(cmd: list[str], env: dict, expect: int) -> float:
     return dt
 
 
+def bytecode_env(env: dict, no_bytecode: bool, cache: Path) -> dict:
+    """``env`` with compiled modules written to and reused from ``cache`` (as an installed package's
+    after its first command), or, ``no_bytecode``, with none written (PYTHONDONTWRITEBYTECODE=1)."""
+    if no_bytecode:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.pop("PYTHONPYCACHEPREFIX", None)
+    else:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(cache)
+    return env
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-bytecode", action="store_true", help="compile every module from source in every process")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="selfid-latency-"))
-    env = dict(os.environ)
-    if args.no_bytecode:
-        env["PYTHONDONTWRITEBYTECODE"] = "1"
-        env.pop("PYTHONPYCACHEPREFIX", None)
-    else:
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
-        env["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
+    env = bytecode_env(dict(os.environ), args.no_bytecode, tmp / "pycache")
     try:
         explored = tmp / "explored"
         subprocess.run([*SELFID, "explore", "-s", str(explored), "--object", "orange_cube", "-n", "20", "-q"],

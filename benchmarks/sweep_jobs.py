@@ -33,6 +33,27 @@ def busy_jiffies() -> tuple[int, int]:
     return sum(f[:8]) - idle, sum(f[:8])
 
 
+def report(rows: dict[int, list[dict]], args: argparse.Namespace, ncpu: int) -> None:
+    """The table, one line a sweep, and the medians' ratios."""
+    n = rows[1][0]["n"]
+    print(f"{n} cells (default variant, {args.objects} objects x 4 trajectories x {args.seeds} seeds), loky, "
+          f"{args.repeats} sweeps a setting, alternated; {ncpu} cores")
+    print(f"{'jobs':>4s} {'wall s':>7s} {'CPU s':>7s} {'cell s p50':>10s} {'cells sum s':>11s} "
+          f"{'beyond cells s':>14s} {'cores busy':>10s} {'ours':>5s} {'others':>6s} {'load':>5s}  results equal")
+    for jobs, rs in rows.items():
+        for x in rs:
+            print(f"{jobs:4d} {x['wall']:7.1f} {x['cpu']:7.1f} {x['cell']:10.3f} {x['sum']:11.1f} {x['beyond']:14.1f} "
+                  f"{x['busy']:10.2f} {x['ours']:5.2f} {x['busy'] - x['ours']:6.2f} {x['load']:5.1f}  "
+                  f"{'yes' if x['same'] else 'NO'}")
+    med = {j: {k: statistics.median(x[k] for x in rs) for k in ("wall", "cpu", "cell", "beyond", "busy", "ours")}
+           for j, rs in rows.items()}
+    idle1 = ncpu - med[1]["busy"]
+    print(f"medians: jobs 1 / jobs 2 wall {med[1]['wall'] / med[2]['wall']:.2f}x; CPU jobs 2 / jobs 1 "
+          f"{med[2]['cpu'] / med[1]['cpu']:.2f}x; a cell's seconds at jobs 2 / jobs 1 {med[2]['cell'] / med[1]['cell']:.2f}x; "
+          f"beyond the cells {med[1]['beyond']:.1f} s (jobs 1) and {med[2]['beyond']:.1f} s (jobs 2); "
+          f"cores left idle while jobs 1 ran: {idle1:.2f} of {ncpu} (what a second job could use)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=2)
@@ -68,23 +89,7 @@ def main() -> None:
                                    "beyond": wall - sum(cells) / jobs, "busy": busy, "ours": cpu / wall,
                                    "load": (load0 + os.getloadavg()[0]) / 2, "same": got == ref, "n": len(cells)})
                 shutil.rmtree(out)
-        n = rows[1][0]["n"]
-        print(f"{n} cells (default variant, {args.objects} objects x 4 trajectories x {args.seeds} seeds), loky, "
-              f"{args.repeats} sweeps a setting, alternated; {ncpu} cores")
-        print(f"{'jobs':>4s} {'wall s':>7s} {'CPU s':>7s} {'cell s p50':>10s} {'cells sum s':>11s} "
-              f"{'beyond cells s':>14s} {'cores busy':>10s} {'ours':>5s} {'others':>6s} {'load':>5s}  results equal")
-        for jobs, rs in rows.items():
-            for x in rs:
-                print(f"{jobs:4d} {x['wall']:7.1f} {x['cpu']:7.1f} {x['cell']:10.3f} {x['sum']:11.1f} {x['beyond']:14.1f} "
-                      f"{x['busy']:10.2f} {x['ours']:5.2f} {x['busy'] - x['ours']:6.2f} {x['load']:5.1f}  "
-                      f"{'yes' if x['same'] else 'NO'}")
-        med = {j: {k: statistics.median(x[k] for x in rs) for k in ("wall", "cpu", "cell", "beyond", "busy", "ours")}
-               for j, rs in rows.items()}
-        idle1 = ncpu - med[1]["busy"]
-        print(f"medians: jobs 1 / jobs 2 wall {med[1]['wall'] / med[2]['wall']:.2f}x; CPU jobs 2 / jobs 1 "
-              f"{med[2]['cpu'] / med[1]['cpu']:.2f}x; a cell's seconds at jobs 2 / jobs 1 {med[2]['cell'] / med[1]['cell']:.2f}x; "
-              f"beyond the cells {med[1]['beyond']:.1f} s (jobs 1) and {med[2]['beyond']:.1f} s (jobs 2); "
-              f"cores left idle while jobs 1 ran: {idle1:.2f} of {ncpu} (what a second job could use)")
+        report(rows, args, ncpu)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -39,6 +39,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from cli_latency import bytecode_env
+
 RECORD = """
 import sys
 import mujoco
@@ -148,13 +150,7 @@ def main() -> None:
     ap.add_argument("--before", default="", help="folders (os.pathsep-separated) put first on PYTHONPATH for a second trace")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="selfid-floor-"))
-    env = {**os.environ, "MUJOCO_GL": "disable"}
-    if args.no_bytecode:
-        env["PYTHONDONTWRITEBYTECODE"] = "1"
-        env.pop("PYTHONPYCACHEPREFIX", None)
-    else:
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
-        env["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
+    env = bytecode_env({**os.environ, "MUJOCO_GL": "disable"}, args.no_bytecode, tmp / "pycache")
     py = sys.executable
     try:
         explored = tmp / "explored"
