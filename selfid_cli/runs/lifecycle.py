@@ -123,6 +123,10 @@ def _bring_up(plan: RunPlan, run_id: int, session_seed: int) -> Setup:
     return Setup(plant, None, alg_seed, started)
 
 
+# the actions whose observation is flushed only once their dataset point is in the journal
+HELD = (Phase.EXPLORE, Phase.ADAPT)
+
+
 class _Tee:
     """Records to the log and to the progress display. The observation after an exploratory or
     adapting action is flushed only once its dataset point is in the journal."""
@@ -133,7 +137,7 @@ class _Tee:
 
     def __call__(self, rec: Record) -> None:
         if isinstance(rec, ControlRecord):
-            self._point_follows = rec.phase in (Phase.EXPLORE, Phase.ADAPT)
+            self._point_follows = rec.phase in HELD
         hold = isinstance(rec, ObservationRecord) and self._point_follows
         with writing(self.log.path):
             self.log(rec, flush=not hold)
@@ -202,10 +206,12 @@ class CommandRun:
                 self.log(EventRecord(0 if self.runner is None else self.runner.state.t, kind, message, data))
 
     def _record_point(self, u: np.ndarray, dz: np.ndarray, phase: str) -> None:
-        """A new dataset point: into the journal, then the log's record of its action to disk."""
+        """A new dataset point: into the journal, then the log's record of its action to disk --
+        held for it (``HELD``); an MPC step's observation was flushed when it was recorded, so
+        its point (online learning) needs no flush of its own."""
         if self.journal is not None:
             self.journal(u, dz, phase)
-        if self.log is not None:
+        if self.log is not None and phase in HELD:
             with writing(self.log.path):
                 self.log.flush()
 
