@@ -32,6 +32,27 @@ def test_the_plan_holds_blocks_goes_out_and_back_and_stays_in_its_box():
     assert reversals  # and some go back
 
 
+def test_a_replay_runs_the_given_controls_each_episode_on_a_new_grasp_at_10_hz():
+    cfg = fit_mod.start_config(_start())
+    v = np.tile([[1.0, -1.0]] * 6 + [[-1.0, 1.0]] * 6, (2, 1))
+    s = record(cfg, dataclasses.replace(REC, step_units=0.5), plans={"orange_cube": [v, v[:10]]})
+    assert len(s) == 24 + 10 and len(s.episodes()) == 2 and s.ends == {0: "ok", 1: "ok"}
+    assert np.allclose(s.u, 0.5 * np.vstack([v, v[:10]]))
+    assert np.allclose(np.diff(s.t[:24]), 0.1)  # the reference's fixed 10 Hz stepping
+    # the second episode starts from a grasp of its own (effect 5 draws another placement), not
+    # from where the first left the object
+    assert not np.allclose(s.z0[24], s.z1[23], atol=0.5)
+
+
+def test_a_replayed_episode_that_loses_its_grasp_loses_its_last_steps_as_the_data_does():
+    cfg = fit_mod.start_config(_start())
+    opening = np.tile([[-1.0, -1.0]], (80, 1))  # open both fingers: the grasp goes within 80 steps
+    s = record(cfg, dataclasses.replace(REC, step_units=1.0), plans={"orange_cube": [opening]})
+    assert s.ends[0] in ("lost", "stopped")
+    reached = len(s) + 10  # the steps before the fault, then END_DROP of them trimmed
+    assert 10 < reached < 80
+
+
 @pytest.mark.slow
 def test_a_recording_with_known_magnitudes_calibrates_back_to_them():
     known = {"latency_ms": 60.0, "servo_tau_ms": 60.0, "white_mm": 0.04}

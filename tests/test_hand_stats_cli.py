@@ -11,7 +11,7 @@ from hwfakes import SyntheticCamera, hw_yaml
 from hwfakes import released as _released
 
 from selfid_cli.calibrate import characterize as ch
-from selfid_cli.calibrate.readers import read_log, read_reference
+from selfid_cli.calibrate.readers import read_log, read_reference, reference_plans
 from selfid_cli.logs.writer import read_log as read_log_messages
 
 
@@ -40,6 +40,15 @@ def test_the_reference_reader_trims_as_its_readme_says(tmp_path):
     assert len(s) == 3 * 60 - 3 * 2 - 2 * 10 and s.name == "cyl"
     assert s.ends == {0: "lost", 1: "lost", 2: "ok"}
     assert np.allclose(np.median(np.linalg.norm(s.dz, axis=1)), 0.2 * np.sqrt(2), rtol=0.05)  # mm
+
+
+def test_the_reference_plans_are_each_episodes_controls_in_typical_steps(tmp_path):
+    path = _reference_file(tmp_path / "cyl.npz")
+    plans = reference_plans(path)
+    acts = np.load(path)["act"]
+    # every episode, the settling steps dropped, the end kept (a replay trims its own end)
+    assert sorted(plans) == [0, 1, 2] and all(len(v) == 60 - 2 for v in plans.values())
+    assert np.allclose(plans[1], acts[60 + 2:120] / 0.01)
 
 
 @pytest.mark.slow  # a whole command: the emulated hand, a subprocess or the simulator (seconds)

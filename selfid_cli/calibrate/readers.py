@@ -114,6 +114,19 @@ def read_reference(path: str | Path) -> Series:
                   name=path.stem)
 
 
+def reference_plans(path: str | Path) -> dict[int, np.ndarray]:
+    """{episode: its controls (n, 2) in typical steps} of one reference-data file, to replay on the simulated hand (``rollout.record``'s ``plans``): every
+    transition but the first SETTLE_DROP of an episode (the grasp settling; the simulated hand
+    starts from its own settled grasp), the end kept (the replay then trims its own end as the
+    reader trims the data's), divided by the typical step of the series ``read_reference`` reads."""
+    from selfid_cli.calibrate.series import typical_step
+
+    step = typical_step(read_reference(path).u)
+    with np.load(Path(path), allow_pickle=False) as data:
+        act, ep = data["act"], data["episode"].astype(int)
+    return {int(e): act[ep == e][SETTLE_DROP:] / step for e in np.unique(ep)}
+
+
 def reference_files(folder: str | Path) -> list[Path]:
     """The reference data's files in a folder (every ``*.npz``); ``UserError`` if there are none."""
     folder = Path(folder)

@@ -70,29 +70,59 @@ def plan(rng: np.random.Generator, steps: int, box: float) -> np.ndarray:
     return np.array(out[:steps])
 
 
-def record(cfg: SimConfig, rec: Recording, name: str = "sim") -> Series:
+# the reference data's objects and the simulated objects their plans are replayed on (``plans``)
+REPLAY_OBJECTS = {"cyl30": "pill_bottle", "sqr": "orange_cube", "ellipse": "apple"}
+END_DROP = 10          # a replayed episode that ends lost or stopped loses its last steps, as the data's do
+
+
+def _episode(cfg: SimConfig, obj: str, v: np.ndarray, step_units: float, seed: np.random.SeedSequence,
+             session_seed: int) -> Series:
+    """The controls v (typical steps) run on a new plant holding ``obj``: one episode, ending
+    'lost' (the grasp lost) or 'stopped' (a weak grasp stops before the loss, as selfid's runs do)
+    at a fault."""
+    plant = SimPlant(cfg, load_object(obj), seed=seed, session_seed=session_seed)
+    z = [plant.observe().z[:2]]
+    end = "ok"
+    for u in v * step_units:
+        try:
+            z.append(plant.execute(u).z[:2])
+        except PlantFault as exc:
+            end = "stopped" if isinstance(exc, GraspWeak) else "lost"
+            break
+    n = len(z) - 1
+    t = np.arange(n) * cfg.stepping.period_ms / 1000.0 if cfg.stepping.mode == "fixed" else None
+    return Series.from_path(v[:n] * step_units, np.array(z), t=t, ends={0: end}, name=obj)
+
+
+def record(cfg: SimConfig, rec: Recording, name: str = "sim",
+           plans: dict[str, list[np.ndarray]] | None = None) -> Series:
     """The plan run on each object under ``cfg`` (see ``Recording.script``); one episode per
-    object. An episode that loses its grasp ends there ('lost')."""
+    object. An episode that loses its grasp ends there ('lost').
+
+    ``plans``: {simulated object: [controls (n, 2) in typical steps, one array an episode]}
+    replayed instead (e.g. the reference data's own, ``readers.reference_plans``), each episode on
+    a new plant under the reference's fixed 10 Hz stepping, its steps ``rec.step_units`` each; an
+    episode that ends lost or stopped loses its last END_DROP steps, as the reader trims the
+    data's (``rec.steps`` and ``rec.objects`` are not used)."""
     from selfid_cli.calibrate.characterize import script
 
-    if rec.script == "reference":
+    if rec.script == "reference" or plans is not None:
         cfg = dataclasses.replace(cfg, stepping=dataclasses.replace(cfg.stepping, mode="fixed"))
     parts = []
+    if plans is not None:
+        for i, (obj, episodes) in enumerate(plans.items()):
+            seeds = np.random.SeedSequence([rec.seed, i]).spawn(len(episodes))
+            for v, ss in zip(episodes, seeds, strict=True):
+                s = _episode(cfg, obj, np.asarray(v, float), rec.step_units, ss, rec.seed)
+                if s.ends[0] != "ok":
+                    s = Series(s.u[:-END_DROP], s.z0[:-END_DROP], s.z1[:-END_DROP],
+                               t=None if s.t is None else s.t[:-END_DROP], ends=s.ends, name=obj)
+                parts.append(s)
+        return concat(parts, name=name)
     seeds = np.random.SeedSequence(rec.seed).spawn(len(rec.objects))
     for obj, ss in zip(rec.objects, seeds, strict=True):
         plan_ss, plant_ss = ss.spawn(2)
         v = (plan(np.random.default_rng(plan_ss), rec.steps, rec.box_units / rec.step_units) if rec.script == "reference"
              else np.array([st.u for st in script(CONTROLS)]))
-        plant = SimPlant(cfg, load_object(obj), seed=plant_ss, session_seed=rec.seed)
-        z = [plant.observe().z[:2]]
-        end = "ok"
-        for u in v * rec.step_units:
-            try:
-                z.append(plant.execute(u).z[:2])
-            except PlantFault as exc:  # a weak grasp stops before the loss, as selfid's runs do
-                end = "stopped" if isinstance(exc, GraspWeak) else "lost"
-                break
-        n = len(z) - 1
-        t = np.arange(n) * cfg.stepping.period_ms / 1000.0 if cfg.stepping.mode == "fixed" else None
-        parts.append(Series.from_path(v[:n] * rec.step_units, np.array(z), t=t, ends={0: end}, name=obj))
+        parts.append(_episode(cfg, obj, v, rec.step_units, plant_ss, rec.seed))
     return concat(parts, name=name)

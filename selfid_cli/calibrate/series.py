@@ -131,9 +131,9 @@ def typical_step(u: np.ndarray) -> float:
     return float(np.median(mag)) if len(mag) else float("nan")
 
 
-def normalised(series: Series) -> np.ndarray:
-    """(N, C) each control divided by the data's typical step."""
-    s = typical_step(series.u)
+def normalised(series: Series, step: float | None = None) -> np.ndarray:
+    """(N, C) each control divided by the data's typical step (``step``: given, else the series' own)."""
+    s = typical_step(series.u) if step is None else step
     return series.u / s if np.isfinite(s) else np.zeros_like(series.u)
 
 

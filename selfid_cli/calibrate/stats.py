@@ -358,15 +358,16 @@ def explore_moving(series: Series, noise_mm: float) -> float:
     return float((np.linalg.norm(series.dz[sel], axis=1) > motion_threshold(noise_mm)).mean())
 
 
-def hand_stats(series: Series, noise_mm: float | None = None) -> dict[str, float]:
+def hand_stats(series: Series, noise_mm: float | None = None, step: float | None = None) -> dict[str, float]:
     """Every statistic of STATISTICS for one series. ``noise_mm``: the noise floor to use for the
     thresholds (e.g. measured at rest on another record of the same hand); default: the series'
-    own (``noise_floor``, the mean of its two axes)."""
-    v = normalised(series)
+    own (``noise_floor``, the mean of its two axes). ``step``: the typical step to divide the
+    controls by (e.g. of the whole record a part of it comes from); default: the series' own."""
+    v = normalised(series, step)
     sx, sy, _source = noise_floor(series, v)
     own = float(np.mean([sx, sy]))
     noise = own if noise_mm is None else float(noise_mm)
-    out: dict[str, float] = {"typical_step": typical_step(series.u), "steps": float(len(series)),
+    out: dict[str, float] = {"typical_step": typical_step(series.u) if step is None else float(step), "steps": float(len(series)),
                              "noise_mm": own, "noise_x_mm": sx, "noise_y_mm": sy}
     out.update(response(series, v))
     out.update(reversals(series, v, noise))
