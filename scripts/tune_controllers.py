@@ -139,8 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.table:
         runs = [r for f in args.table for r in load_runs([f]) if r.command != "explore"]  # each sweep apart
         groups: dict[str, list[Run]] = {}
-        for r in runs:
-            groups.setdefault(f"{r.info.condition if r.info else ''}, {r.initial} initial", []).append(r)
+        for r in runs:  # a row per condition, axis values (but sigma) and initial actions
+            axes = "".join(f", {k.rsplit('.', 1)[-1]} {v}" for k, v in sorted((r.info.axes if r.info else {}).items())
+                           if k != "algorithm.mpc.sigma")
+            row = f"{r.info.condition if r.info else ''}{axes}".lstrip(", ")
+            groups.setdefault(f"{row}, {r.initial} initial", []).append(r)
         print(table([(k, stats(v)) for k, v in sorted(groups.items())]))
         return 0
     base = rule(args.step_limit, args.anchor)
