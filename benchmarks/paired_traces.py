@@ -27,7 +27,7 @@ def main() -> None:
     ap.add_argument("--b", default="tour")
     args = ap.parse_args()
     groups: dict[tuple, dict[str, dict]] = {}
-    for r in load_runs(args.sweeps):
+    for r in (r for f in args.sweeps for r in load_runs([f])):  # each sweep apart
         if r.command == "explore" or r.info is None or args.axis not in r.info.axes:
             continue
         others = tuple(sorted((k, str(v)) for k, v in r.info.axes.items() if k != args.axis))
