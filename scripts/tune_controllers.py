@@ -40,9 +40,11 @@ from selfid_cli.experiments.sweep import run_sweep
 from selfid_cli.report.runs import Run, load_runs
 
 
-def rule(step_limit: float | None, anchor: str) -> dict:
-    return {"sim": {"profile": "hardware"},
-            "algorithm": {"loop": {"anchor": anchor}, "controller": {"step_limit": step_limit}}}
+def rule(step_limit: float | None, anchor: str, config: str | None = None) -> dict:
+    """The overrides every row shares; with a profile file ``config`` (e.g. the calibrated
+    configs/profiles/realhand.yaml) that file's plant settings, else the hardware profile's."""
+    sim = {} if config else {"sim": {"profile": "hardware"}}
+    return {**sim, "algorithm": {"loop": {"anchor": anchor}, "controller": {"step_limit": step_limit}}}
 
 CANDIDATES: dict[str, list[dict]] = {
     "mpc": [{"mpc": {"trust_factor": f}} for f in (0.0, 1.0, 1.5, 3.0)],
@@ -71,17 +73,19 @@ def condition(base: dict, kind: str, settings: dict) -> dict:
 
 
 def sweep(out: Path, name: str, conditions: dict[str, dict], objects: list[str], trajectories: list[str],
-          initial: int, seed0: int, jobs: int) -> list[Run]:
+          initial: int, seed0: int, jobs: int, config: str | None = None) -> list[Run]:
     """Run one grid (resumable: a rerun skips finished cells) and read its runs back from the logs."""
-    path = write_experiment(out, name, conditions, objects, trajectories, initial, seed0, jobs)
+    path = write_experiment(out, name, conditions, objects, trajectories, initial, seed0, jobs, config)
     run_sweep(str(path), jobs=jobs, progress=False)
     return [r for r in load_runs([str(out / name)]) if r.command != "explore"]
 
 
 def write_experiment(out: Path, name: str, conditions: dict[str, dict], objects: list[str], trajectories: list[str],
-                     initial: int, seed0: int, jobs: int) -> Path:
-    """The experiment file of one grid, OUT/NAME.yaml (its cells go to OUT/NAME)."""
-    exp = {"name": name, "out": str(out / name), "n_jobs": jobs, "conditions": conditions,
+                     initial: int, seed0: int, jobs: int, config: str | None = None) -> Path:
+    """The experiment file of one grid, OUT/NAME.yaml (its cells go to OUT/NAME); ``config``: a
+    run config (profile) file applied to every cell, as an experiment's ``config:``."""
+    exp = {"name": name, "out": str(out / name), "n_jobs": jobs, **({"config": str(Path(config).resolve())} if config else {}),
+           "conditions": conditions,
            "grid": {"condition": list(conditions), "variant": ["default"], "object": objects,
                     "trajectory": trajectories, "initial": [initial], "sigma": [0.1], "repeats": 1, "seed0": seed0}}
     out.mkdir(parents=True, exist_ok=True)
@@ -133,6 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--step-limit", type=float, default=None, help="controller.step_limit for every controller (default none)")
     ap.add_argument("--anchor", choices=("trace", "start"), default="trace", help="loop.anchor for every controller")
+    ap.add_argument("--config", default=None, metavar="PROFILE", help="a profile (run config) file for every cell, e.g. "
+                    "configs/profiles/realhand.yaml (default: the hardware profile)")
     ap.add_argument("--table", nargs="+", metavar="SWEEP", help="only print the measurement table of these sweep "
                     "folders (e.g. runs/peers_gen), a row per condition and initial actions")
     args = ap.parse_args(argv)
@@ -146,11 +152,11 @@ def main(argv: list[str] | None = None) -> int:
             groups.setdefault(f"{row}, {r.initial} initial", []).append(r)
         print(table([(k, stats(v)) for k, v in sorted(groups.items())]))
         return 0
-    base = rule(args.step_limit, args.anchor)
+    base = rule(args.step_limit, args.anchor, args.config)
     out = Path(args.out)
     # 1. tuning: every candidate of every controller on the tuning set
     tune_conds = {f"{kind}-{i}": condition(base, kind, c) for kind, cands in CANDIDATES.items() for i, c in enumerate(cands)}
-    tuned = by_condition(sweep(out, "tuning", tune_conds, TUNE_OBJECTS, TUNE_TRAJECTORIES, 12, TUNE_SEED, args.jobs))
+    tuned = by_condition(sweep(out, "tuning", tune_conds, TUNE_OBJECTS, TUNE_TRAJECTORIES, 12, TUNE_SEED, args.jobs, args.config))
     chosen, tune_rows = {}, []
     for kind, cands in CANDIDATES.items():
         scored = []
@@ -171,10 +177,11 @@ def main(argv: list[str] | None = None) -> int:
         for kind, c, _ in names.values():
             conds.setdefault(json.dumps([kind, c]), (f"m{len(conds)}", condition(base, kind, c)))
         runs = by_condition(sweep(out, f"measure-n{initial}", {k: v for k, v in conds.values()},
-                                  MEASURE_OBJECTS, MEASURE_TRAJECTORIES, initial, MEASURE_SEED, args.jobs))
+                                  MEASURE_OBJECTS, MEASURE_TRAJECTORIES, initial, MEASURE_SEED, args.jobs, args.config))
         for n, (kind, c, _) in names.items():
             measured.append((n, stats(runs.get(conds[json.dumps([kind, c])][0], []))))
-    text = (f"Rule: {json.dumps(base)}\n\n## Tuning ({len(TUNE_OBJECTS) * len(TUNE_TRAJECTORIES)} traces a candidate: {', '.join(TUNE_OBJECTS)} x "
+    text = (f"Rule: {json.dumps(base)}" + (f", profile file {args.config}" if args.config else "") + "\n\n"
+            f"## Tuning ({len(TUNE_OBJECTS) * len(TUNE_TRAJECTORIES)} traces a candidate: {', '.join(TUNE_OBJECTS)} x "
             f"{', '.join(TUNE_TRAJECTORIES)}, sim seed {TUNE_SEED}, 12 initial actions)\n\n{table(tune_rows)}\n\n"
             f"chosen: {json.dumps(chosen)}\n\n"
             f"## Measurement ({len(MEASURE_OBJECTS) * len(MEASURE_TRAJECTORIES)} traces a row: "

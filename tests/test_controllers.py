@@ -52,7 +52,7 @@ def test_same_seed_same_controls(kind):
 
 def test_broyden_converges_to_the_true_jacobian():
     A = np.array([[0.3, -0.2], [0.25, 0.35]])
-    ctl = BroydenController(ControllerParams(kind="broyden"), l=2.0, dims=2)
+    ctl = BroydenController(ControllerParams(kind="broyden"), dims=2)
     rng = np.random.default_rng(0)
     U = rng.uniform(-2, 2, (4, 2))
     from selfid_cli.core.model import Dataset
@@ -184,6 +184,44 @@ def test_particle_filter_finds_the_inverse_jacobian():
     after = np.linalg.norm(ctl.estimate() - np.linalg.inv(A))
     assert ctl.resamples > 0
     assert after < 0.1 * np.linalg.norm(np.linalg.inv(A)) < before
+
+
+def test_particle_filter_inverts_its_estimate_once_a_step(monkeypatch):
+    """decide and learn share one estimate and pseudo-inverse; the step's numbers are those of a
+    filter that computes both afresh each time."""
+    from selfid_cli.core import pfjacobian
+    from selfid_cli.core.model import Dataset
+    A = np.array([[0.3, -0.2], [0.25, 0.35]])
+    rng = np.random.default_rng(2)
+    U = rng.uniform(-2, 2, (6, 2))
+    data = Dataset(U, U @ A.T + rng.normal(0, 0.02, (6, 2)), ["explore"] * 6)
+    W = np.cumsum(np.full((20, 2), 0.25), axis=0)
+    steps = [(rng.uniform(-1, 1, 2), rng.normal(0, 0.02, 2)) for _ in range(15)]
+
+    def run(fresh: bool):
+        ctl = pfjacobian.PFJacobianController(ControllerParams(kind="pf_jacobian"), 2, np.random.default_rng(0))
+        ctl.reset(data, None)
+        out = []
+        for u0, noise in steps:
+            if fresh:
+                ctl._maps = None
+            dec = ctl.decide(np.zeros(2), W, None, None)
+            if fresh:
+                ctl._maps = None
+            ctl.learn(u0, A @ u0 + noise)
+            out.append((dec.control, dec.path, ctl.surprises))
+        return out
+
+    calls = []
+    real = np.linalg.pinv
+    monkeypatch.setattr(pfjacobian.np.linalg, "pinv", lambda M: calls.append(1) or real(M))
+    once = run(False)
+    assert len(calls) == len(steps)
+    calls.clear()
+    twice = run(True)
+    assert len(calls) == 2 * len(steps)
+    for (c1, p1, s1), (c2, p2, s2) in zip(once, twice):
+        assert np.array_equal(c1, c2) and np.array_equal(p1, p2) and s1 == s2
 
 
 def test_particle_filter_re_explores_when_its_estimate_degrades():

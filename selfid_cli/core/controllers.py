@@ -150,8 +150,8 @@ def _dls(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
 class _LinearController:
     """What the baselines share: aim ahead, invert a linear model, stay within range and headroom."""
 
-    def __init__(self, cfg: ControllerParams, l: float, dims: int):
-        self.cfg, self.l, self.dims = cfg, l, dims
+    def __init__(self, cfg: ControllerParams, dims: int):
+        self.cfg, self.dims = cfg, dims
         self.J = np.zeros((dims, 0))
         self.c = np.zeros(dims)
 
@@ -229,8 +229,8 @@ def _pf_jacobian(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int, rng
 # is a class with the Controller interface and one entry (``register_controller``).
 CONTROLLERS: dict[str, ControllerFactory] = {
     "mpc": lambda cfg, mpc, l, dims, rng: MPCController(mpc, dims),
-    "broyden": lambda cfg, mpc, l, dims, rng: BroydenController(cfg, l, dims),
-    "jacobian": lambda cfg, mpc, l, dims, rng: JacobianController(cfg, l, dims),
+    "broyden": lambda cfg, mpc, l, dims, rng: BroydenController(cfg, dims),
+    "jacobian": lambda cfg, mpc, l, dims, rng: JacobianController(cfg, dims),
     "pf_jacobian": _pf_jacobian,
 }
 

@@ -46,6 +46,15 @@ class PFJacobianController:
         self.seen = 0                      # dataset rows already filtered
         self.surprises = 0
         self.resamples = 0
+        self._maps: tuple[np.ndarray, np.ndarray] | None = None  # (G, pinv G) of the current particles
+
+    def _estimate_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """The estimate G and its forward map pinv(G), computed once per filter state (decide and
+        then learn use the same ones; every update and reset clears them)."""
+        if self._maps is None:
+            G = self.estimate()
+            self._maps = (G, np.linalg.pinv(G))
+        return self._maps
 
     # -- the filter -----------------------------------------------------------------------
     def estimate(self) -> np.ndarray:
@@ -62,6 +71,7 @@ class PFJacobianController:
     def update(self, u: np.ndarray, dz: np.ndarray) -> None:
         """Reweight by how well each particle explains (u, dz); resample when the weights collapse."""
         assert self.P is not None
+        self._maps = None
         r = np.asarray(u, dtype=float)[None, :] - self.P @ np.asarray(dz, dtype=float)[: self.dims]
         self.logw = self.logw - 0.5 * (r * r).sum(axis=1) / self.cfg.pf_noise ** 2
         self.logw -= self.logw.max()
@@ -83,6 +93,7 @@ class PFJacobianController:
         """After the exploration: particles around its least-squares G, then every pair filtered.
         After a re-exploration: the particles widened again, then the new pairs filtered."""
         U, dZ = data.U, data.dZ[:, : self.dims]
+        self._maps = None
         if self.P is None or len(data) < self.seen:
             G0 = np.linalg.lstsq(dZ, U, rcond=None)[0].T  # U ~ dZ G^T
             self.P, self.seen = self._spread(G0, self.cfg.pf_spread), 0
@@ -96,14 +107,14 @@ class PFJacobianController:
 
     def decide(self, z, W, rng, bounds):
         z, target = aim(z, W, self.cfg.lookahead, self.dims)
-        G = self.estimate()
+        G, G_inv = self._estimate_maps()
         u = G @ (target - z)
-        pred = z + np.linalg.pinv(G) @ u
+        pred = z + G_inv @ u
         return Decision(u, np.vstack([z, pred]), float(np.linalg.norm(pred - target)), 1)
 
     def learn(self, u, dz):
         dz = np.asarray(dz, dtype=float)[: self.dims]
-        miss = float(np.linalg.norm(np.linalg.pinv(self.estimate()) @ np.asarray(u, dtype=float) - dz))
+        miss = float(np.linalg.norm(self._estimate_maps()[1] @ np.asarray(u, dtype=float) - dz))
         self.surprises = self.surprises + 1 if miss > self.cfg.pf_degrade_mm else 0
         self.update(u, dz)
 
