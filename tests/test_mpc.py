@@ -120,3 +120,20 @@ def test_fast_path_gives_the_same_control_as_sklearn_predict():
         assert a.best == b.best
         assert np.allclose(a.control, b.control, rtol=1e-9, atol=1e-12)
         assert np.allclose(a.rollouts_z, b.rollouts_z, rtol=1e-9, atol=1e-9)
+
+
+def test_scale_to_limit_keeps_each_rollout_controls_direction_within_the_step_limit():
+    # a plant that needs large controls: the inverse model asks for far more than the limit
+    model = LinearModel(0.05 * np.eye(2))
+    W = segment_waypoints(np.zeros(2), np.array([3.0, 1.0]), 0.25)
+    free = mpc_step(model, np.zeros(2), W, MPCParams(), np.random.default_rng(0))
+    scaled = mpc_step(model, np.zeros(2), W, MPCParams(scale_to_limit=True), np.random.default_rng(0), limit=2.0)
+    assert np.abs(free.rollouts_u).max() > 2.0
+    assert np.abs(scaled.rollouts_u).max() <= 2.0 + 1e-12
+    # every rollout's first control points where the unscaled one did (the same noise draws)
+    a, b = free.rollouts_u[:, 0], scaled.rollouts_u[:, 0]
+    cos = (a * b).sum(axis=1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
+    assert np.allclose(cos, 1.0)
+    # a per-actuator clip would have turned them: the ratio of the two entries changes
+    clipped = np.clip(a, -2.0, 2.0)
+    assert not np.allclose(clipped[:, 1] / clipped[:, 0], a[:, 1] / a[:, 0])

@@ -100,8 +100,10 @@ class Controller(Protocol):
 class MPCController:
     """Alg. 3 over the GP models; ``uncertainty`` (optional) penalises unseen regions."""
 
-    def __init__(self, mpc: MPCParams, dims: int):
+    def __init__(self, mpc: MPCParams, dims: int, step_limit: float | None = None):
         self.mpc, self.dims = mpc, dims
+        # mpc.scale_to_limit: the rule's step limit, met inside the planner along each control's direction
+        self.limit = step_limit if mpc.scale_to_limit else None
         self.model: Model | None = None
         self.seen: np.ndarray | None = None  # the largest |u| per actuator in the models' data
 
@@ -118,7 +120,8 @@ class MPCController:
     def decide(self, z, W, rng, bounds):
         assert self.model is not None, "the MPC needs a fitted model"
         penalty = self.model.forward_std if self.mpc.uncertainty_weight > 0 else None
-        res = mpc_step(self.model, z, W, self.mpc, rng, bounds=bounds, uncertainty=penalty, trust=self.trust())
+        res = mpc_step(self.model, z, W, self.mpc, rng, bounds=bounds, uncertainty=penalty, trust=self.trust(),
+                       limit=self.limit)
         return Decision(res.control, res.rollouts_z[res.best], float(res.costs[res.best]), res.horizon, res.rollouts_z)
 
     def learn(self, u, dz):
@@ -228,7 +231,7 @@ def _pf_jacobian(cfg: ControllerParams, mpc: MPCParams, l: float, dims: int, rng
 # Every controller by name: what `--controller` and `algorithm.controller.kind` accept. A new one
 # is a class with the Controller interface and one entry (``register_controller``).
 CONTROLLERS: dict[str, ControllerFactory] = {
-    "mpc": lambda cfg, mpc, l, dims, rng: MPCController(mpc, dims),
+    "mpc": lambda cfg, mpc, l, dims, rng: MPCController(mpc, dims, cfg.step_limit),
     "broyden": lambda cfg, mpc, l, dims, rng: BroydenController(cfg, dims),
     "jacobian": lambda cfg, mpc, l, dims, rng: JacobianController(cfg, dims),
     "pf_jacobian": _pf_jacobian,

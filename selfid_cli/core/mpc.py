@@ -57,6 +57,11 @@ class MPCParams:
                           "the largest |u| the models have seen (exploratory, adapting and executed steps), so the first "
                           "steps on a new grasp stay near the explored range and it widens as steps succeed; 0: off "
                           "(at most 100)", ge=0, le=100)
+    scale_to_limit: bool = param(
+        default=False, help="with controller.step_limit: a rollout control beyond the limit is scaled back onto it "
+                            "along its own direction (all its actuators by one factor) inside the planner, so the MPC "
+                            "scores the control it executes and the loop's per-actuator clip, which turns a large "
+                            "control's direction, never acts on it; off: the loop clips (the paper has no step limit)")
     clip_to_bounds: bool = param(
         default=True, help="clip rollout controls to the actuator headroom before predicting their effect (paper: false, the plant clips)")
 
@@ -81,7 +86,7 @@ class MPCResult:
 def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCParams,
              rng: np.random.Generator, bounds: tuple[np.ndarray, np.ndarray] | None = None,
              uncertainty: Callable[[np.ndarray], np.ndarray] | None = None,
-             trust: np.ndarray | None = None) -> MPCResult:
+             trust: np.ndarray | None = None, limit: float | None = None) -> MPCResult:
     """Alg. 3: the control for POM z (mm) on the segment ``waypoints`` (W_i, (M, D) mm).
 
     ``bounds``: (lo, hi) of the allowed control increment, (C,) each, from the actuators'
@@ -91,6 +96,8 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
     ``params.uncertainty_weight`` > 0 each rollout pays weight x the sum of it over its controls.
     ``trust``: (C,) the trust region's half-widths, action units: every rollout control is
     clipped to [-trust, trust] before the headroom (None: no trust region).
+    ``limit``: the per-step limit, action units: a rollout control whose largest entry exceeds
+    it is scaled by one factor onto [-limit, limit]^C, its direction kept (None: not scaled).
     """
     D = waypoints.shape[1]
     M = len(waypoints)
@@ -117,6 +124,8 @@ def mpc_step(model: Model, z: np.ndarray, waypoints: np.ndarray, params: MPCPara
             noise = rng.normal(0.0, std, size=(L, Q, C)) if std > 0 else None
         if noise is not None:
             u += noise[k]
+        if limit is not None:  # onto the step limit along the control's own direction
+            u *= np.minimum(1.0, limit / np.maximum(np.abs(u).max(axis=1), 1e-300))[:, None]
         # clipping as np.clip does it, max then min, by the two ufuncs (np.clip's own Python
         # layer costs more than both at these sizes)
         if trust is not None:
