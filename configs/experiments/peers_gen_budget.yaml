@@ -7,9 +7,10 @@ out: runs/peers_gen_budget
 n_jobs: 2
 conditions:
   hw-mpc: {sim: {profile: hardware}, algorithm: {loop: {anchor: trace}, controller: {step_limit: 2.0}}}
+  hw-mpc-scale: {sim: {profile: hardware}, algorithm: {loop: {anchor: trace}, controller: {step_limit: 2.0}, mpc: {scale_to_limit: true}}}
   hw-pf_jacobian: {sim: {profile: hardware}, algorithm: {loop: {anchor: trace}, controller: {step_limit: 2.0, kind: pf_jacobian, pf_noise: 0.3, pf_degrade_mm: 1.0}}}
 grid:
-  condition: [hw-mpc, hw-pf_jacobian]
+  condition: [hw-mpc, hw-mpc-scale, hw-pf_jacobian]
   variant: [default]
   object: [gen:convex:0, gen:convex:1, gen:convex:2, gen:convex:3, gen:convex:4, gen:convex:5, gen:convex:6, gen:convex:7, gen:convex:8, gen:convex:9, gen:convex:10, gen:convex:11, gen:convex:12, gen:convex:13, gen:convex:14, gen:convex:15, gen:convex:16, gen:convex:17, gen:convex:18, gen:convex:19]
   trajectory: [gen:polygon:0, gen:polygon:1, gen:polygon:2, gen:curve:0, gen:curve:1]
