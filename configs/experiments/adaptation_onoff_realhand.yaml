@@ -1,5 +1,5 @@
-# Written by `python scripts/adaptation_onoff.py write runs/peers_gen_realhand runs/peers_gen_budget_realhand:rh-mpc --from configs/experiments/peers_gen_realhand.yaml --out configs/experiments/adaptation_onoff_realhand.yaml`:
-# every cell of those sweeps whose trace took adapting actions (45), under its condition
+# Written by `python scripts/adaptation_onoff.py write runs/peers_gen_realhand runs/peers_gen_budget_realhand:rh-mpc,rh-mpc-scale --from configs/experiments/peers_gen_realhand.yaml --out configs/experiments/adaptation_onoff_realhand.yaml`:
+# every cell of those sweeps whose trace took adapting actions (56), under its condition
 # and the same with adaptation off (loop.b: 0). Pairs: scripts/adaptation_onoff.py table runs/adaptation_onoff_realhand
 name: adaptation_onoff_realhand
 description: 'adaptation on (the comparison''s cells where it fires) against off (loop.b: 0)'
@@ -31,6 +31,16 @@ conditions:
     algorithm:
       loop: {anchor: trace, b: 0}
       controller: {step_limit: 2.0, kind: pf_jacobian, pf_noise: 0.3, pf_degrade_mm: 0.5}
+  rh-mpc-scale:
+    algorithm:
+      loop: {anchor: trace}
+      controller: {step_limit: 2.0}
+      mpc: {scale_to_limit: true}
+  rh-mpc-scale-noadapt:
+    algorithm:
+      loop: {anchor: trace, b: 0}
+      controller: {step_limit: 2.0}
+      mpc: {scale_to_limit: true}
 grid:
 - condition: [rh-broyden, rh-broyden-noadapt]
   variant: [default]
@@ -61,6 +71,94 @@ grid:
   object: ['gen:convex:17']
   trajectory: ['gen:polygon:2']
   initial: [12]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:14']
+  trajectory: ['gen:curve:1']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:14']
+  trajectory: ['gen:polygon:2']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:15']
+  trajectory: ['gen:polygon:1']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:15']
+  trajectory: ['gen:polygon:1']
+  initial: [6]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:15']
+  trajectory: ['gen:polygon:2']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:16']
+  trajectory: ['gen:polygon:1']
+  initial: [6]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:4']
+  trajectory: ['gen:polygon:1']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:4']
+  trajectory: ['gen:polygon:1']
+  initial: [6]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:4']
+  trajectory: ['gen:polygon:2']
+  initial: [5]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:4']
+  trajectory: ['gen:polygon:2']
+  initial: [6]
+  sigma: [0.1]
+  repeats: 1
+  seed0: 0
+- condition: [rh-mpc-scale, rh-mpc-scale-noadapt]
+  variant: [default]
+  object: ['gen:convex:9']
+  trajectory: ['gen:curve:0']
+  initial: [6]
   sigma: [0.1]
   repeats: 1
   seed0: 0

@@ -6,9 +6,11 @@
 # were chosen by scripts/tune_controllers.py --step-limit 2 (one procedure: 4 candidates each,
 # most finished then lowest mean error, on generated tasks with seeds 1000+); the tasks here have
 # seeds 0..19 (objects) and 0..2 / 0..1 (trajectories): 20 objects x 5 trajectories = 100 traces
-# a row, none seen by the tuning. The calibrated real-hand profile (issue 22) joins as a second
-# set of conditions once it exists. peers_gen_budget.yaml: the default and pf_jacobian at 5 and
-# 6 initial actions.
+# a row, none seen by the tuning. hw-mpc-scale: the default with mpc.scale_to_limit (the step
+# limit met inside the planner, along each control's direction; chosen on tuning seeds by
+# worst_step_tuning.yaml): the comparison's rule for the default since 2026-12-18, hw-mpc beside
+# it. The calibrated hand: peers_gen_realhand.yaml. peers_gen_budget.yaml: the default and
+# pf_jacobian at 5 and 6 initial actions.
 name: peers_gen
 description: controllers side by side on 100 generated held-out traces, one rule for all, hardware profile
 out: runs/peers_gen

@@ -1,6 +1,7 @@
 # The default and the published peer at small exploratory budgets (issue 23): pf_jacobian at
 # its paper's own budget (about 5 exploratory iterations: 5.43 +- 2.77) and the default at 6,
 # each at both, beside peers_gen.yaml's 12; the same rule, settings and 100 held-out traces.
+# hw-mpc-scale: the default with mpc.scale_to_limit, as in peers_gen.yaml.
 name: peers_gen_budget
 description: the default and pf_jacobian at 5 and 6 initial actions on 100 generated held-out traces
 out: runs/peers_gen_budget

@@ -8,6 +8,7 @@
 # chose broyden lookahead 1, jacobian lookahead 1, pf_jacobian pf_noise 0.3 / pf_degrade_mm 0.5,
 # the MPC its shipped settings (docs/results.md). The tasks: seeds 0..19 (objects) and 0..2 / 0..1
 # (trajectories), 100 traces a row, none seen by the tuning.
+# rh-mpc-scale: the default with mpc.scale_to_limit (as hw-mpc-scale in peers_gen.yaml).
 # This file: the default and pf_jacobian at 5 and 6 initial actions (as peers_gen_budget.yaml).
 name: peers_gen_budget_realhand
 description: the default and pf_jacobian at 5 and 6 initial actions on 100 generated held-out traces, calibrated hand
