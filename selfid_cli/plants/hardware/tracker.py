@@ -11,15 +11,20 @@ would never move. The frames of each observation also give the tracker's noise (
 about their mean, robustly: ``motion.NoiseFloor``), from which ``motion_floor_mm`` says how far
 the tag must move to have moved at all.
 
-One detector per process and settings (pupil-apriltags can crash at exit when several are
-destroyed, see shared/reference/NOTES.md): ``detector()`` creates it once and keeps it, and
+One detector per process and settings: ``detector()`` creates it once and keeps it, and
 detections on one detector take turns (the C detector is not reentrant: two threads sharing it
-would share its worker pool). The C library's own diagnostics ("more than one new minima found")
-are kept off the command's output around each observation and detection (quiet.py).
+would share its worker pool). At interpreter exit the detectors are made inert, not destroyed
+(``_inert_at_exit``): pupil-apriltags 1.0.4's ``Detector.__del__`` frees the tag family before
+the detector, whose destroy then reads and writes the freed family (``quick_decode_uninit``, a
+use-after-free valgrind shows on every exit) -- the "corrupted size vs. prev_size" abort or
+segfault a process sees now and then after its work is done (docs/architecture.md, "Tests").
+The C library's own diagnostics ("more than one new minima found") are kept off the command's
+output around each observation and detection (quiet.py).
 """
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import threading
 from typing import Protocol, runtime_checkable
@@ -35,6 +40,7 @@ from selfid_cli.plants.hardware.quiet import c_output_silenced
 _DETECTORS: dict = {}
 _TURNS: dict = {}  # a lock per detector: one detection at a time on it
 _CREATING = threading.Lock()
+_EXITING = threading.Event()  # set at interpreter exit: the detectors are inert
 
 
 def _key(cfg: TrackerConfig) -> tuple:
@@ -46,9 +52,20 @@ def detector(cfg: TrackerConfig):
     key = _key(cfg)
     with _CREATING:
         if key not in _DETECTORS:
-            _DETECTORS[key] = _create(cfg)
+            made = _create(cfg)
+            if not _DETECTORS:  # the first: the exit hook, once
+                atexit.register(_inert_at_exit)
+            _DETECTORS[key] = made
             _TURNS[key] = threading.Lock()
     return _DETECTORS[key]
+
+
+def _inert_at_exit() -> None:
+    """Drop each detector's C pointer so that its ``__del__`` frees nothing (it destroys only a
+    detector whose pointer is not None): the process's memory goes back to the OS with it."""
+    _EXITING.set()
+    for d in list(_DETECTORS.values()):
+        d.tag_detector_ptr = None
 
 
 def _create(cfg: TrackerConfig):
@@ -148,6 +165,8 @@ class TagTracker:
         # principal point in its convention, and report the centre in OpenCV's
         image = np.ascontiguousarray(frame, dtype=np.uint8)
         with self._turn, c_output_silenced():
+            if _EXITING.is_set():  # an inert detector would hand the C library a NULL pointer
+                raise PlantFault("the tag tracker is shut down: the process is exiting")
             dets = self.detector.detect(image, estimate_tag_pose=True, tag_size=self.cfg.tag_size_mm / 1000.0,
                                         camera_params=(self.cam.fx, self.cam.fy, self.cam.cx - x0 + 0.5,
                                                        self.cam.cy - y0 + 0.5))
