@@ -85,3 +85,24 @@ def test_a_generated_task_runs_on_the_simulated_hand(tmp_path, cli):
                          "gen:convex:3", "--initial", "8", "-q")
     assert code == 0, out + err
     assert "gen:convex:3" in out and "finished" in out
+
+
+def test_a_generated_trajectory_is_checked_after_scale_as_a_file_is():
+    far = float(np.abs(generated_trajectory("gen:polygon:3").keypoints).max())
+    with pytest.raises(UserError, match=r"^gen:polygon:3: keypoints\[\d+\]: .* mm after --scale 400 is beyond any "
+                                        r"in-hand motion \(at most 1000 mm\)$"):
+        load_trajectory("gen:polygon:3", scale=400.0)  # far * 400 > 1000 mm
+    assert far * 400 > 1000 and far * 200 < 1000
+    assert np.abs(load_trajectory("gen:polygon:3", scale=200.0).keypoints).max() == pytest.approx(far * 200)
+    with pytest.raises(UserError, match=r"^gen:curve:1: keypoints: after --scale 1e-05 no segment is longer"):
+        load_trajectory("gen:curve:1", scale=1e-5)
+    with pytest.raises(UserError, match=r"^gen:curve:1: keypoints\[\d+\]: \(.*\) mm from the start after --scale 3 "
+                                        r"is outside the reachable box 4 x 4 mm"):
+        load_trajectory("gen:curve:1", scale=3.0, mode="waypoints", box=(4.0, 4.0))
+
+
+def test_a_generated_trajectory_scaled_beyond_any_hand_is_one_line_exit_2(tmp_path, cli):
+    code, out, err = cli("trace", "gen:polygon:3", "--session", tmp_path / "s", "--create", "--scale", "400", "-q")
+    one_line(code, out, err, "gen:polygon:3: keypoints[")
+    assert "after --scale 400 is beyond any in-hand motion (at most 1000 mm)" in err
+    assert not (tmp_path / "s").exists()

@@ -24,6 +24,7 @@ start (``algorithm.waypoints.box_mm``, what ``selfid plant check`` measures). A 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Literal
 
@@ -133,25 +134,33 @@ def parse_trajectory(doc: YamlDoc, default_name: str, scale: float = 1.0, mode: 
                             "or a task file's 'waypoints'")
     task = "waypoints" in data
     traj, field = _parse_task(doc, data, default_name) if task else _parse_keypoints(doc, data, default_name)
+    return _finish(traj, scale, mode, box, task, lambda where, problem: doc.error((field, *where), problem))
+
+
+def _finish(traj: Trajectory, scale: float, mode: str | None, box: tuple[float, float] | None, task: bool,
+            error: Callable[[tuple, str], Exception]) -> Trajectory:
+    """What follows the parse, one path for files and generated trajectories: ``mode``, ``scale``
+    and the checks after it (MAX_MM, MIN_SEGMENT_MM), the box in waypoints mode and for task files.
+    ``error(where, problem)`` is the error naming the keypoint (``where``: its index, or nothing)."""
     if mode is not None:
         traj = Trajectory(traj.name, traj.keypoints, traj.relative, mode=_mode(mode))
     if scale != 1.0:
         traj = traj.scaled(scale)
         far = int(np.argmax(np.abs(traj.keypoints).max(axis=1)))
         if np.abs(traj.keypoints[far]).max() > MAX_MM:
-            raise doc.error((field, far), f"{np.abs(traj.keypoints[far]).max():.4g} mm after --scale {scale:g} is beyond "
-                                        f"any in-hand motion (at most {MAX_MM:g} mm)")
+            raise error((far,), f"{np.abs(traj.keypoints[far]).max():.4g} mm after --scale {scale:g} is beyond "
+                                f"any in-hand motion (at most {MAX_MM:g} mm)")
         if traj.relative and traj.max_segment() < MIN_SEGMENT_MM:
-            raise doc.error((field,), f"after --scale {scale:g} no segment is longer than {traj.max_segment():.3g} mm: "
-                                      f"below the camera's resolution ({MIN_SEGMENT_MM:g} mm), nothing to trace")
+            raise error((), f"after --scale {scale:g} no segment is longer than {traj.max_segment():.3g} mm: "
+                            f"below the camera's resolution ({MIN_SEGMENT_MM:g} mm), nothing to trace")
     if box is not None and (task or traj.mode == "waypoints"):
         i = traj.outside_box(box)
         if i is not None:
             x, y = traj.keypoints[i]
             after = f" after --scale {scale:g}" if scale != 1.0 else ""
-            raise doc.error((field, i), f"({x:.2f}, {y:.2f}) mm from the start{after} is outside the reachable box "
-                                        f"{box[0]:g} x {box[1]:g} mm around it (algorithm.waypoints.box_mm, "
-                                        "measured by `selfid plant check`); scale the file down with --scale")
+            raise error((i,), f"({x:.2f}, {y:.2f}) mm from the start{after} is outside the reachable box "
+                              f"{box[0]:g} x {box[1]:g} mm around it (algorithm.waypoints.box_mm, "
+                              "measured by `selfid plant check`); scale the file down with --scale")
     return traj
 
 
@@ -176,12 +185,9 @@ def load_trajectory(name_or_path: str | Path, scale: float = 1.0, mode: str | No
             traj = generated_trajectory(str(name_or_path))
         except GeneratedNameError as exc:
             raise UserError(str(exc)) from None
-        traj = traj if mode is None else Trajectory(traj.name, traj.keypoints, traj.relative, mode=_mode(mode))
-        traj = traj.scaled(check_scale(scale)) if scale != 1.0 else traj
-        if box is not None and traj.mode == "waypoints" and traj.outside_box(box) is not None:
-            raise UserError(f"{traj.name}: keypoint {traj.outside_box(box)} lies outside the reachable box "
-                            f"{box[0]:g} x {box[1]:g} mm (algorithm.waypoints.box_mm); scale it down with --scale")
-        return traj
+        return _finish(traj, check_scale(scale), mode, box, False,
+                       lambda where, problem: UserError(f"{traj.name}: keypoints{''.join(f'[{i}]' for i in where)}: "
+                                                        f"{problem}"))
     path = resolve("trajectories", str(name_or_path))
     return parse_trajectory(load_yaml(path), default_name=Path(path).stem, scale=check_scale(scale),
                             mode=None if mode is None else _mode(mode), box=box)
