@@ -21,7 +21,7 @@ import numpy as np
 
 from selfid_cli.calibrate.series import Series
 from selfid_cli.errors import UserError
-from selfid_cli.logs.reader import scan_log
+from selfid_cli.logs.reader import scan_log, steps
 
 REFERENCE_FILES = ("cyl30.npz", "sqr.npz", "ellipse.npz")
 SETTLE_DROP = 2      # transitions dropped at an episode's start (the reference README)
@@ -53,6 +53,10 @@ def _status(by_topic: dict[str, list[dict]]) -> str:
     return "interrupted"  # a log without an end: the run was cut
 
 
+def _xy(obs: dict) -> list[float]:
+    return [float(x) for x in obs["z_mm"][:2]]
+
+
 def read_log(path: str | Path) -> LogSeries:
     """One selfid MCAP log as an episode (``LogError`` for a file that is no readable log;
     ``UserError`` for a log without a /run record or without steps)."""
@@ -66,24 +70,14 @@ def read_log(path: str | Path) -> LogSeries:
     plant = cfg.get("plant")
     profile = plant.get("profile") if isinstance(plant, dict) else None  # a simulated hand's profile
     group = f"{backend}:{profile}" if profile else backend
-    u, z0, z1, t, phase = [], [], [], [], []
-    last: list[float] | None = None
-    pending: tuple[dict, int] | None = None
-    for topic, ns, msg in scan.messages:
-        if topic == "/observation":
-            z = [float(x) for x in msg["z_mm"][:2]]
-            if pending is not None and last is not None:
-                ctl, cns = pending
-                u.append(ctl.get("applied", ctl["u"]))
-                z0.append(last)
-                z1.append(z)
-                t.append(cns * 1e-9)
-                phase.append(str(ctl.get("phase", "")))
-            pending, last = None, z
-        elif topic == "/control":
-            pending = (msg, ns)
-    if not u:
+    whole = steps(scan).whole
+    if not whole:
         raise UserError(f"{path}: the log has no executed actions")
+    u = [s.control.get("applied", s.control["u"]) for s in whole]
+    z0 = [_xy(s.before) for s in whole]
+    z1 = [_xy(s.after) for s in whole]
+    t = [s.ns * 1e-9 for s in whole]
+    phase = [str(s.control.get("phase", "")) for s in whole]
     status = _status(by_topic)
     tt = np.asarray(t)
     series = Series(np.asarray(u, float), np.asarray(z0), np.asarray(z1), t=tt - tt[0], phase=np.asarray(phase),

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from selfid_cli.errors import UserError
-from selfid_cli.logs.reader import LogScan, scan_log
+from selfid_cli.logs.reader import LogScan, Step, scan_log, steps
 from selfid_cli.store.session import Session
 
 FORMATS = ("ros2", "npz", "csv")
@@ -151,19 +151,18 @@ def write_bag(scan: LogScan, out: Path) -> None:
 
 # -- npz and csv --------------------------------------------------------------------------
 
-def steps(scan: LogScan) -> dict[str, np.ndarray]:
-    """One row per executed action: its control message, the observation after it, and the
-    MPC step's error where there was one (NaN elsewhere)."""
-    log = scan.by_topic()
-    obs = {m["t"]: m for m in log.get("observation", [])}
-    err = {m["t"]: m["error_mm"] for m in log.get("reference", [])}
-    controls = log.get("control", [])
+def step_arrays(scan: LogScan) -> dict[str, np.ndarray]:
+    """One row per executed action (logs/reader.py's ``steps``): its control message, the
+    observation after it (NaN where the log stops before it), and the MPC step's error where
+    there was one (NaN elsewhere)."""
+    err = {m["t"]: m["error_mm"] for m in scan.by_topic().get("reference", [])}
+    done = steps(scan).all
+    controls = [s.control for s in done]
     C = len(controls[0]["u"]) if controls else 0
     A = len(controls[0]["targets"]) if controls else 0
 
-    def after(c: dict, key: str) -> list:
-        o = obs.get(c["t"] + 1)
-        v = None if o is None else o.get(key)
+    def after(s: Step, key: str) -> list:
+        v = None if s.after is None else s.after.get(key)
         return [float("nan")] * 3 if v is None else [float(x) for x in v] + [float("nan")] * (3 - len(v))
 
     return {"t": np.array([c["t"] for c in controls], dtype=np.int64),
@@ -172,8 +171,8 @@ def steps(scan: LogScan) -> dict[str, np.ndarray]:
             "applied": np.array([c["applied"] for c in controls], dtype=float).reshape(-1, C),
             "targets": np.array([c["targets"] for c in controls], dtype=float).reshape(-1, A),
             "clipped": np.array([bool(c["clipped"]) for c in controls], dtype=bool),
-            "z_mm": np.array([after(c, "z_mm") for c in controls], dtype=float).reshape(-1, 3),
-            "z_true_mm": np.array([after(c, "z_true_mm") for c in controls], dtype=float).reshape(-1, 3),
+            "z_mm": np.array([after(s, "z_mm") for s in done], dtype=float).reshape(-1, 3),
+            "z_true_mm": np.array([after(s, "z_true_mm") for s in done], dtype=float).reshape(-1, 3),
             "error_mm": np.array([err.get(c["t"], float("nan")) for c in controls], dtype=float)}
 
 
@@ -261,7 +260,7 @@ def export(inputs: list[str], to: str, out_dir: str) -> Exported:
         elif to == "ros2":
             write_bag(scans[src], target)
         else:
-            _save(steps(scans[src]), target, to)
+            _save(step_arrays(scans[src]), target, to)
         if what == "log" and not scans[src].finished:
             notes.append(f"{src}: incomplete (its run was killed); exported up to its last whole record")
         written.append(target)

@@ -12,6 +12,9 @@ Only the mcap package's public API is used: each top-level record (framed by its
 length, as the MCAP specification lays them out) is decoded by ``mcap.stream_reader.StreamReader``,
 which checks chunk CRCs and unpacks chunks; a record is handed to it followed by a synthetic
 footer and the closing magic, so that the end of what it reads is the record's own end.
+
+``steps`` pairs each executed action (/control) with the observations around it, one rule for
+every reader of a log (the report, the hand statistics, the export).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import dataclasses
 import io
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 from mcap.opcode import Opcode
 from mcap.records import Channel, Message
@@ -117,3 +121,61 @@ def scan_log(path: str | Path) -> LogScan:
     if closed:
         raise corrupt(pos, "no footer")
     return LogScan(path, messages, False, pos)
+
+
+@dataclasses.dataclass(frozen=True)
+class Step:
+    """One executed action: its /control message and log time, the last /observation before it
+    and the first after it (None: the log stops between the action and its observation)."""
+
+    control: dict
+    ns: int
+    before: dict | None
+    after: dict | None
+
+
+class WholeStep(NamedTuple):
+    """An action observed before and after."""
+
+    control: dict
+    ns: int
+    before: dict
+    after: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class Steps:
+    """A log's actions in file order, and the observation before the first (z_0; None if none)."""
+
+    start: dict | None
+    all: list[Step]
+
+    @property
+    def whole(self) -> list[WholeStep]:
+        """The actions observed before and after (a torn log can end between a control and its
+        observation)."""
+        return [WholeStep(s.control, s.ns, s.before, s.after) for s in self.all
+                if s.before is not None and s.after is not None]
+
+
+def steps(scan: LogScan) -> Steps:
+    """The log's executed actions, each between the last observation before its /control message
+    and the first after it, in file order."""
+    start: dict | None = None
+    last: dict | None = None
+    out: list[Step] = []
+    pending: tuple[dict, int, dict | None] | None = None
+    for topic, ns, msg in scan.messages:
+        if topic == "/observation":
+            if pending is not None:
+                out.append(Step(pending[0], pending[1], pending[2], msg))
+            elif last is None:
+                start = msg
+            pending, last = None, msg
+        elif topic == "/control":
+            if pending is not None:  # a control with no observation after it before the next
+                out.append(Step(*pending, None))
+            pending = (msg, ns, last)
+    if pending is not None:
+        out.append(Step(*pending, None))
+    return Steps(start, out)

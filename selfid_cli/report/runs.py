@@ -16,7 +16,7 @@ import numpy as np
 
 from selfid_cli.config.paths import flatten
 from selfid_cli.core.records import EventKind, Phase, RunStatus
-from selfid_cli.logs.reader import LogScan, scan_log
+from selfid_cli.logs.reader import LogScan, scan_log, steps
 from selfid_cli.report.metrics import StepErrors, segment_errors, step_errors
 from selfid_cli.runs.runinfo import RunInfo
 
@@ -223,15 +223,15 @@ def load_run(path: Path, scan: LogScan | None = None) -> Run | None:
     if not data.get("run"):
         return None
     info = run_info(data["run"][0])
-    controls = data.get("control", [])
-    obs = data.get("observation", [])
+    st = steps(scan)
+    whole = st.whole  # a torn log can end between a control and its observation: whole steps only
+    obs = ([st.start] if st.start is not None else []) + [s.after for s in whole]
     z = np.array([o["z_mm"][:2] for o in obs]) if obs else np.zeros((0, 2))
     truth = [o.get("z_true_mm") for o in obs]
     z_true = np.array([t[:2] if t is not None else [np.nan, np.nan] for t in truth]) \
         if any(t is not None for t in truth) else None
-    # a torn log can end between a control and its observation: keep whole steps only
-    phases = [c["phase"] for c in controls][: max(len(obs) - 1, 0)]
-    U = np.array([c["u"] for c in controls][: len(phases)]) if phases else np.zeros((0, 2))
+    phases = [s.control["phase"] for s in whole]
+    U = np.array([s.control["u"] for s in whole]) if phases else np.zeros((0, 2))
     refs = data.get("reference", [])
     errors = np.array([r["error_mm"] for r in refs], dtype=float)
     error_t = np.array([r["t"] for r in refs], dtype=int)
