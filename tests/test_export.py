@@ -131,8 +131,9 @@ def test_npz_and_csv_carry_the_dataset_and_the_steps(session, tmp_path, cli):
     assert np.array_equal(steps["u"], [c["u"] for c in controls])
     assert np.array_equal(steps["z_mm"], [after[c["t"] + 1]["z_mm"] for c in controls])
     assert np.array_equal(steps["z_true_mm"], [after[c["t"] + 1]["z_true_mm"] for c in controls])
-    mpc = [i for i, c in enumerate(controls) if c["t"] in errors]
-    assert mpc and all(steps["error_mm"][i] == errors[controls[i]["t"]] for i in mpc)
+    # a step's error is the /reference logged after it, with the action count after it
+    mpc = [i for i, c in enumerate(controls) if c["phase"] == "mpc"]
+    assert mpc and all(steps["error_mm"][i] == errors[controls[i]["t"] + 1] for i in mpc)
     assert np.isnan(np.delete(steps["error_mm"], mpc)).all()
     rows = _csv(tmp_path / "csv" / f"s-{stem}-steps.csv")
     assert [int(r["t"]) for r in rows] == list(steps["t"])

@@ -173,7 +173,8 @@ def step_arrays(scan: LogScan) -> dict[str, np.ndarray]:
             "clipped": np.array([bool(c["clipped"]) for c in controls], dtype=bool),
             "z_mm": np.array([after(s, "z_mm") for s in done], dtype=float).reshape(-1, 3),
             "z_true_mm": np.array([after(s, "z_true_mm") for s in done], dtype=float).reshape(-1, 3),
-            "error_mm": np.array([err.get(c["t"], float("nan")) for c in controls], dtype=float)}
+            # /reference follows its step with the action count after it (the observation's t)
+            "error_mm": np.array([err.get(c["t"] + 1, float("nan")) for c in controls], dtype=float)}
 
 
 def dataset_arrays(session: Session) -> dict[str, np.ndarray]:
