@@ -19,6 +19,7 @@ from selfid_cli.calibrate.readers import read_log, read_reference, reference_fil
 from selfid_cli.calibrate.series import concat
 from selfid_cli.calibrate.stats import STATISTICS, hand_stats
 from selfid_cli.report.inputs import find_logs
+from selfid_cli.store.durable import jsonable
 
 
 def median_of(per_object: dict[str, dict[str, float]]) -> dict[str, float]:
@@ -66,21 +67,11 @@ def compare(inputs: list[str], reference: str | None) -> dict:
     if ref_median is not None:
         for g in out["runs"].values():
             g["ratio_to_reference"] = {k: ratio(g["median"][k], ref_median[k]) for k in STATISTICS}
-    return _plain(out)
+    return jsonable(out)
 
 
 def ratio(value: float, ref: float) -> float:
     return value / ref if math.isfinite(value) and math.isfinite(ref) and ref != 0 else math.nan
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_plain(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _fmt(v) -> str:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import math
 from typing import TYPE_CHECKING
 
 from selfid_cli.core.records import ControlRecord, EventRecord, Record, ReferenceRecord
+from selfid_cli.store.durable import jsonable
 
 if TYPE_CHECKING:  # rich's progress bar is imported only when one is shown
     from rich.console import Console
@@ -100,26 +100,11 @@ def summary_lines(outcome) -> list[str]:
     return lines
 
 
-def _plain(v):
-    """JSON-ready: numpy values made plain, non-finite numbers null (strict JSON has no NaN)."""
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if hasattr(v, "tolist"):  # numpy arrays and scalars
-        return _plain(v.tolist())
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if v is None or isinstance(v, (str, int, float, bool)):
-        return v
-    return str(v)  # paths
-
-
 def summary_json(outcome) -> str:
     """The run's summary as one JSON object: session, run (its manifest entry), status, metrics,
     log, and the signal that stopped it (null if none)."""
     from selfid_cli.runs import signals
-    return json.dumps(_plain({"session": outcome.session, "run": outcome.run, "status": outcome.status,
+    return json.dumps(jsonable({"session": outcome.session, "run": outcome.run, "status": outcome.status,
                               "metrics": outcome.metrics, "log": outcome.log,
                               "signal": None if outcome.signal is None else signals.name(outcome.signal)}),
                       allow_nan=False)

@@ -38,9 +38,8 @@ import shlex
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
-import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from selfid_cli.core.records import ControlRecord, EventRecord, ObservationRecord, PlanRecord, Record, ReferenceRecord
@@ -91,18 +90,6 @@ CHANNELS = {
 _LOG_LEVEL = {"trace_failed": 4, "interrupted": 3, "update_triggered": 3}  # foxglove: 2 info, 3 warning, 4 error
 
 
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    return v
-
-
 def _stamp(ns: int) -> dict:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
@@ -118,8 +105,8 @@ def schema_data(schema_name: str) -> bytes:
 
 
 def encode(message: dict) -> bytes:
-    """A message as it is written (JSON, numpy values made plain)."""
-    return json.dumps(_jsonable(message)).encode()
+    """A message as it is written (strict JSON: store/durable.py's ``jsonable``)."""
+    return json.dumps(storage.jsonable(message)).encode()
 
 
 def messages(rec: Record, ns: int, frame: str = "camera") -> list[tuple[str, dict]]:

@@ -21,7 +21,6 @@ flushed, so whatever a killed run's log shows it did is in the session (journal.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -42,7 +41,7 @@ from selfid_cli.runs import signals
 from selfid_cli.runs.reach import guard_reach
 from selfid_cli.runs.runinfo import RunInfo
 from selfid_cli.runs.status import settle_status
-from selfid_cli.store.durable import folder_syncs_deferred, writing
+from selfid_cli.store.durable import folder_syncs_deferred, jsonable, writing
 from selfid_cli.store.journal import JournalWriter, Point
 from selfid_cli.store.session import Session
 
@@ -355,7 +354,7 @@ def _info(session: Session, plan: RunPlan, dataset: Dataset | None, model: Manip
         return dataclasses.replace(info, model_from=None, model_initial=plan.explore)
     points = len(dataset) if dataset is not None else 0
     explored = dataset.phase.count(Phase.EXPLORE) if dataset is not None else 0
-    described = json.loads(json.dumps(model.describe(), default=float)) if model is not None else None
+    described = jsonable(model.describe()) if model is not None else None
     sha = session.model_sha256() if plan.start_from is None else info.source_model_sha256
     if plan.trajectory is not None and model is not None and plan.start_from is None:  # traced with the session's model
         info = dataclasses.replace(info, initial=0, d=None, a=None)

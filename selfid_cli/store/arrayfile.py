@@ -17,7 +17,6 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from typing import Any
 
 import numpy as np
 
@@ -104,10 +103,3 @@ def float_array(arrays: dict[str, np.ndarray], name: str, ndim: int) -> np.ndarr
     if not np.all(np.isfinite(a)):
         raise ValueError(f"array {name!r} holds non-finite values")
     return a
-
-
-def plain(value: Any) -> Any:
-    """A value as JSON holds it (numpy scalars to Python numbers)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    return value

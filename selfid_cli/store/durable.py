@@ -21,6 +21,7 @@ import errno
 import functools
 import hashlib
 import json
+import math
 import os
 import platform
 import tempfile
@@ -30,6 +31,8 @@ from email.parser import HeaderParser
 from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from selfid_cli import __version__
 from selfid_cli.errors import StorageError
@@ -158,6 +161,27 @@ def made_in_place(path: Path | str) -> None:
     and its contents fsynced: make its folder's entry for it durable, at the end of the deferred
     block (``folder_syncs_deferred``) or now."""
     _entry_durable(Path(path).parent)
+
+
+def jsonable(v: Any) -> Any:
+    """``v`` as strict JSON holds it: numpy arrays and scalars as Python lists and numbers, tuples
+    as lists, keys as strings, non-finite numbers as null (JSON has no NaN), anything else (a
+    path) as its str. Every JSON the project writes from computed values goes through it: the
+    log's messages, ``--json`` summaries, the hand statistics."""
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):  # a finite number array needs no visit of its elements
+        return v.tolist() if v.dtype.kind in "biu" or v.dtype.kind == "f" and np.isfinite(v).all() \
+            else jsonable(v.tolist())
+    if isinstance(v, np.generic):
+        return jsonable(v.item())
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if v is None or isinstance(v, str | int):
+        return v
+    return str(v)
 
 
 def atomic_write_json(path: Path, obj: Any) -> None:
