@@ -88,6 +88,32 @@ def test_a_port_another_program_holds_is_one_clear_line(hwcfg, emu):
         holder.communicate("")
 
 
+def test_a_busy_port_is_told_by_its_errno_not_by_the_words_of_its_message(hwcfg, emu, monkeypatch):
+    import errno
+
+    import dynamixel_sdk
+
+    from selfid_cli.plants.hardware.bus import DynamixelBus, HardwareSetupError
+    from selfid_cli.plants.hardware.portlock import PortBusy, open_failure
+    assert open_failure(emu.port, OSError(errno.EBUSY, "Device or resource busy")).busy
+    for code in (errno.EACCES, errno.ENOENT, errno.EIO):
+        assert not open_failure(emu.port, OSError(code, "the servo port is wedged")).busy
+
+    def fails(exc):
+        def open_port(self):
+            raise exc
+        return open_port
+    # a driver's message (no errno) that begins as the busy port's line does: not a busy port
+    monkeypatch.setattr(dynamixel_sdk.PortHandler, "openPort", fails(RuntimeError("the servo port is wedged")))
+    with pytest.raises(HardwareSetupError, match=f"cannot open the servo port {emu.port}: the servo port is wedged") \
+            as exc:
+        DynamixelBus(hwcfg.servos).open()
+    assert not isinstance(exc.value, PortBusy)
+    monkeypatch.setattr(dynamixel_sdk.PortHandler, "openPort", fails(OSError(errno.EBUSY, "Device or resource busy")))
+    with pytest.raises(PortBusy, match=f"^the servo port {emu.port} is held by another program"):
+        DynamixelBus(hwcfg.servos).open()
+
+
 def test_after_a_sigkill_the_next_check_says_torque_was_on(tmp_path, emu, cli):
     source = hwfakes.tag_frames(tmp_path / "frames", count=100)
     hw = tmp_path / "hw.yaml"

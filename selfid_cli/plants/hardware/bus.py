@@ -24,7 +24,7 @@ from selfid_cli.plants.hardware.control_tables import (
     Torque,
     decode_bits,
 )
-from selfid_cli.plants.hardware.portlock import PortBusy, PortLock, exclusive, open_failure
+from selfid_cli.plants.hardware.portlock import OpenFailure, PortBusy, PortLock, exclusive, open_failure
 from selfid_cli.plants.hardware.transport import Transport
 
 
@@ -61,16 +61,17 @@ class DynamixelBus:
         self.lock = PortLock(self.cfg.port)
         self.lock.acquire()  # one selfid per port: a second one is refused, naming the first
         self.port = sdk.PortHandler(self.cfg.port)
-        reason = ""
+        failure = OpenFailure("")
         try:
             opened = self.port.openPort()
         except Exception as exc:  # pyserial raises on a missing device, a busy one, no permission
-            opened, reason = False, open_failure(self.cfg.port, exc)
+            opened, failure = False, open_failure(self.cfg.port, exc)
         if not opened:
             self.port = None
             self.lock.release()
-            if reason.startswith("the servo port"):  # held by another program
-                raise PortBusy(reason)
+            if failure.busy:  # held by another program
+                raise PortBusy(failure.reason)
+            reason = failure.reason
             raise HardwareSetupError(f"cannot open the servo port {self.cfg.port}{': ' + reason if reason else ''} "
                                      "(is the U2D2 plugged in? is servos.port right?)")
         if not self.port.setBaudRate(self.cfg.baud):

@@ -16,6 +16,7 @@ import re
 import sys
 import tempfile
 from pathlib import Path
+from typing import NamedTuple
 
 from selfid_cli.errors import UserError
 
@@ -85,18 +86,25 @@ def other_holders(device: str) -> list[str]:
     return out
 
 
-def open_failure(port: str, exc: Exception) -> str:
+class OpenFailure(NamedTuple):
+    """Why the port did not open: one line, and whether another program holds it (``busy``)."""
+
+    reason: str
+    busy: bool = False
+
+
+def open_failure(port: str, exc: Exception) -> OpenFailure:
     """What went wrong opening the port, in one line (pyserial's text names errno and path twice)."""
     import errno
     code = getattr(exc, "errno", None)
     if code == errno.EBUSY:
         holders = other_holders(port)
-        return (f"the servo port {port} is held by another program"
-                + (f" ({', '.join(holders)})" if holders else "")
-                + ", which opened it for itself alone: close that program first (Dynamixel Wizard, a serial "
-                  "terminal, a ROS driver?)")
+        return OpenFailure(f"the servo port {port} is held by another program"
+                           + (f" ({', '.join(holders)})" if holders else "")
+                           + ", which opened it for itself alone: close that program first (Dynamixel Wizard, a "
+                             "serial terminal, a ROS driver?)", busy=True)
     if code in (errno.EACCES, errno.EPERM):
-        return "no permission (add yourself to the dialout group, then log in again)"
+        return OpenFailure("no permission (add yourself to the dialout group, then log in again)")
     if code == errno.ENOENT:
-        return "no such device"
-    return str(exc)
+        return OpenFailure("no such device")
+    return OpenFailure(str(exc))
