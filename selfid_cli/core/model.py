@@ -32,6 +32,7 @@ the fast path's arrays and not a regressor, so tracing with a saved model needs 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -203,17 +204,13 @@ class GPMap:
         if self._bordered is None:
             from selfid_cli.core.bordered import BorderedSolve
             self._bordered = BorderedSolve(self.L_, C[:n])
-        kappa = self.amp_ + self.noise_ + JITTER
-        for m in range(n, len(Xs)):
-            if not self._bordered.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa, C[m]):
-                return self.condition(X, Y)  # a point that duplicates old ones to rounding
-        self._n, self._L, self._window = len(Xs), None, None
-        R = self._mean_and_residual(Xs, Y)
-        y_mean, y_std = normalize_y(R)
-        d, G = Y.shape[1], self._bordered.G
-        alpha = (G[:, :d] - G[:, d:-1] @ self.B_[:-1] - G[:, -1:] * (self.B_[-1] + y_mean)[None, :]) / y_std
-        self._set_posterior(Xs, alpha, y_mean, y_std)
-        return self
+        bordered = self._bordered
+
+        def weights(R: np.ndarray, y_mean: np.ndarray, y_std: np.ndarray) -> np.ndarray:
+            self._n, self._L, self._window = len(Xs), None, None
+            d, G = Y.shape[1], bordered.G
+            return (G[:, :d] - G[:, d:-1] @ self.B_[:-1] - G[:, -1:] * (self.B_[-1] + y_mean)[None, :]) / y_std
+        return self._grown(X, Y, Xs, n, lambda k, kappa, m: bordered.append(k, kappa, C[m]), weights)
 
     def slide(self, X: np.ndarray, Y: np.ndarray, removed: list[int], appended: int) -> GPMap:
         """``condition`` on (X, Y) when X is the current training inputs without the rows at the
@@ -233,14 +230,27 @@ class GPMap:
             self._window.remove(i)
         Xs = np.vstack([np.delete(self.Xs_train_, removed, axis=0),
                         (X[len(X) - appended:] - self.x_mean_) / self.x_scale_])
+        window = self._window
+
+        def weights(R: np.ndarray, y_mean: np.ndarray, y_std: np.ndarray) -> np.ndarray:
+            self._n, self._L, self._bordered = len(Xs), window.L, None
+            return window.solve((R - y_mean) / y_std)
+        return self._grown(X, Y, Xs, len(Xs) - appended, lambda k, kappa, m: window.append(k, kappa), weights)
+
+    def _grown(self, X: np.ndarray, Y: np.ndarray, Xs: np.ndarray, start: int,
+               append: Callable[[np.ndarray, float, int], bool],
+               weights: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]) -> GPMap:
+        """The tail ``extend`` and ``slide`` share: the rows of Xs from ``start`` on bordered into
+        the factor (``append(k, kappa, m)``; False for a point that duplicates old ones to
+        rounding: recomputed with ``condition`` then), and the posterior on Xs, its weights
+        ``weights(R, y_mean, y_std)`` from the updated factor."""
         kappa = self.amp_ + self.noise_ + JITTER
-        for m in range(len(Xs) - appended, len(Xs)):
-            if not self._window.append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa):
+        for m in range(start, len(Xs)):
+            if not append(self._kernel(Xs[:m], Xs[m:m + 1])[:, 0], kappa, m):
                 return self.condition(X, Y)  # a point that duplicates old ones to rounding
         R = self._mean_and_residual(Xs, Y)
         y_mean, y_std = normalize_y(R)
-        self._n, self._L, self._bordered = len(Xs), self._window.L, None
-        self._set_posterior(Xs, self._window.solve((R - y_mean) / y_std), y_mean, y_std)
+        self._set_posterior(Xs, weights(R, y_mean, y_std), y_mean, y_std)
         return self
 
     def predict_std(self, X: np.ndarray) -> np.ndarray:
