@@ -88,6 +88,13 @@ def test_transfer_starts_without_exploring(explored, traj, tmp_path, cli):
     s = Session.open(new)
     assert s.manifest["provenance"]["source_object"] == "orange_cube"
     assert s.setup["object"] == "pill_bottle"
+    source = Session.open(explored)
+    provenance = {"transferred_from": str(Path(explored).resolve()), "source_object": "orange_cube",
+                  "source_points": len(source.load_dataset()),
+                  "source_model_sha256": source.manifest["artifacts"]["model.npz"]["sha256"]}
+    assert s.manifest["provenance"] == provenance  # the manifest's and the log's: one record
+    info = read_log(new / "runs" / "001-transfer.mcap")["run"][0]["info"]
+    assert {k: info[k] for k in provenance} == provenance
 
 
 def _snapshot(folder: Path) -> dict:

@@ -75,7 +75,6 @@ class RunPlan:
     explore: int = 0
     trajectory: Trajectory | None = None
     create: dict | None = None
-    provenance: dict | None = None
     start_from: tuple[Dataset | None, ManipulationModel | None] | None = None
     any_backend: bool = False
     join: bool = True
@@ -325,7 +324,7 @@ class CommandRun:
 
 def _open_session(plan: RunPlan) -> Session:
     if plan.create is not None:
-        return Session.create(plan.session_dir, plan.create, configmod.snapshot(plan.cfg), plan.provenance)
+        return Session.create(plan.session_dir, plan.create, configmod.snapshot(plan.cfg), plan.info.provenance())
     return Session.open(plan.session_dir)
 
 

@@ -208,15 +208,13 @@ def plan_transfer(req: TransferRequest) -> RunPlan:
     if model is None:
         raise UserError(f"{req.source}: the source session has no model to transfer (explore there first)")
     sha = source.manifest["artifacts"].get(MODEL, {}).get("sha256")
-    provenance = {"transferred_from": str(Path(req.source).resolve()), "source_object": source.setup.get("object"),
-                  "source_points": len(dataset) if dataset is not None else 0, "source_model_sha256": sha}
+    points = len(dataset) if dataset is not None else 0
     info = _info("transfer", cfg, ref, req.seed, initial=0, trajectory=traj.name, trajectory_file=str(req.trajectory),
-                 model_points=provenance["source_points"], transferred_from=provenance["transferred_from"],
-                 source_object=provenance["source_object"], source_points=provenance["source_points"],
-                 source_model_sha256=sha, condition=req.condition, mode=traj.mode, scale=req.scale,
-                 axes=dict(req.overrides))
+                 model_points=points, transferred_from=str(Path(req.source).resolve()),
+                 source_object=source.setup.get("object"), source_points=points, source_model_sha256=sha,
+                 condition=req.condition, mode=traj.mode, scale=req.scale, axes=dict(req.overrides))
     return RunPlan("transfer", Path(req.session), cfg, ref, req.seed, info, trajectory=traj,
-                   create=_setup(cfg, ref, req.seed), provenance=provenance, start_from=(dataset, model), force=req.force)
+                   create=_setup(cfg, ref, req.seed), start_from=(dataset, model), force=req.force)
 
 
 def plan(req: ExploreRequest | TraceRequest | TransferRequest) -> RunPlan:

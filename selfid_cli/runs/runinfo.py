@@ -81,6 +81,14 @@ class RunInfo:
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    def provenance(self) -> dict:
+        """Where a transferred session's model came from, as its manifest records it ({} for a
+        session that was explored)."""
+        if self.transferred_from is None:
+            return {}
+        return {"transferred_from": self.transferred_from, "source_object": self.source_object,
+                "source_points": self.source_points, "source_model_sha256": self.source_model_sha256}
+
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunInfo:
         """From a log's or manifest's record; unknown keys are ignored, missing ones take their
