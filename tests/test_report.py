@@ -78,3 +78,14 @@ def test_errors_by_segment_set_segment_one_apart():
     step_keypoint = {12: 1, 13: 1, 14: 2, 15: 2, 19: 3}  # action index -> keypoint tracked
     first, rest = segment_errors(errors, error_t, step_keypoint)
     assert first.tolist() == [3.0, 2.0] and rest.tolist() == [0.2, 0.1, 0.3]
+
+
+def test_runs_without_a_sigma_are_one_group():
+    import dataclasses
+
+    from selfid_cli.report.tables import summary_rows
+    phases = ["explore"] * 4 + ["mpc", "mpc"]
+    base = _disturbed_run([0.2, 0.1], [5, 6], 5, phases)
+    old = [dataclasses.replace(base, path=Path(f"old{i}.mcap"), sigma=None, seed=i) for i in range(2)]  # old logs
+    rows = summary_rows([*old, dataclasses.replace(base, path=Path("new.mcap"), sigma=0.1)])
+    assert [(r["sigma"], r["runs"]) for r in rows] == [(None, 2), (0.1, 1)]

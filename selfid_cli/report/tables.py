@@ -11,7 +11,6 @@ simulator how many traces finished by the true POM as well (report/metrics.py).
 from __future__ import annotations
 
 import csv
-import math
 from collections import defaultdict
 from pathlib import Path
 
@@ -65,8 +64,8 @@ def level(r: Run) -> int:
 
 def _group_key(r: Run) -> tuple:
     kind = "transfer" if r.command == "transfer" else "trace"
-    # no sigma as nan, a float, so that the key sorts (as 0) beside the sigmas
-    return (r.variant, kind, level(r), r.sigma if r.sigma is not None else float("nan"))
+    # no sigma (logs older than RunInfo's sigma) is None: one group for all of them (sorted as 0)
+    return (r.variant, kind, level(r), r.sigma)
 
 
 def _mean_of_known(vals: list) -> float | None:
@@ -86,12 +85,12 @@ def summary_rows(runs: list[Run]) -> list[dict]:
         if r.command != "explore":
             groups[_group_key(r)].append(r)
     rows = []
-    for key in sorted(groups, key=lambda k: (k[0], k[1], k[2], k[3] if not math.isnan(k[3]) else 0)):
+    for key in sorted(groups, key=lambda k: (k[0], k[1], k[2], k[3] if k[3] is not None else 0)):
         rs = groups[key]
         done = [r for r in rs if r.finished]
         truth = [r.finished_true for r in rs]
         rows.append({
-            "variant": key[0], "kind": key[1], "initial": key[2], "sigma": None if math.isnan(key[3]) else key[3],
+            "variant": key[0], "kind": key[1], "initial": key[2], "sigma": key[3],
             "runs": len(rs), "finished": len(done),
             "finished_true": None if any(t is None for t in truth) else sum(bool(t) for t in truth),
             "incomplete_logs": sum(not r.complete for r in rs),
