@@ -3,9 +3,13 @@ synthetic camera whose frames show a real tag36h11 where the emulated fingers pu
 fixtures the hardware test files share (``emu``, ``hwcfg``) and helpers that wait for the
 emulated state instead of sleeping."""
 
+import contextlib
+import fcntl
 import os
+import signal
 import subprocess
 import sys
+import termios
 
 import numpy as np
 
@@ -55,6 +59,23 @@ def selfid_process(*args: str, **kw) -> subprocess.Popen:
             "from selfid_cli.cli.main import main; main(sys.argv[1:])")
     return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ}, **kw)
+
+
+@contextlib.contextmanager
+def emulator_held(emu):
+    """The emulator's process stopped (SIGSTOP) for the block: what the host sends meanwhile waits
+    on the line and is read in one chunk when it goes on, as when a loaded machine does not
+    schedule it between two packets."""
+    os.kill(emu._proc.pid, signal.SIGSTOP)
+    try:
+        yield
+    finally:
+        os.kill(emu._proc.pid, signal.SIGCONT)
+
+
+def waiting_bytes(emu) -> int:
+    """Bytes the host has sent that the emulator has not read yet."""
+    return int.from_bytes(fcntl.ioctl(emu._master, termios.FIONREAD, bytes(4)), "little")
 
 
 def tag_frames(folder, count: int = 400):

@@ -172,6 +172,36 @@ def test_plant_clips_goals_and_steps_and_releases_torque(hwcfg, emu):
     assert _released(emu)
 
 
+def test_a_step_is_observed_where_its_motion_ended_however_late_the_emulator_runs(hwcfg, emu):
+    """The goal write and the first state read reach the emulator together (it was not scheduled
+    between them, as under heavy load): the servos' profile is running from the write on, so the
+    step settles once they stopped, and the camera sees where they went (this made
+    test_plant_clips_goals_and_steps_and_releases_torque's motion check fail now and then)."""
+    import threading
+
+    import hwfakes
+    cam = SyntheticCamera(emu)
+    seen = []
+    pose = cam.pose
+    cam.pose = lambda: (seen.append({i: emu.servos[i].position for i in (1, 2, 3)}), pose())[1]
+    with HardwarePlant(hwcfg, source=cam) as plant:
+        plant.execute(np.array([1.0, 1.0]))
+        goals = plant.goals_for(plant.status().targets + np.array([-6.0, 6.0]))
+        before = {i: emu.servos[i].position for i in (1, 2, 3)}
+        assert all(abs(goals[i] - before[i]) > 20 for i in (1, 2, 3))
+        write = 10 + 4 + 5 * len(goals)                # sync write: address, length, (id, 4 bytes) each
+        read = 10 + 4 + len(plant.bus.ids)             # sync read: address, length, the ids
+        step = threading.Thread(target=plant.execute, args=(np.array([-6.0, 6.0]),))
+        with hwfakes.emulator_held(emu):
+            del seen[:]
+            step.start()
+            emu.wait_until(lambda: hwfakes.waiting_bytes(emu) >= write + read,
+                           what="the goal write and the first state read on the line")
+        step.join()
+        assert seen and all(s == {i: float(goals[i]) for i in (1, 2, 3)} for s in seen), (before, goals, seen)
+    assert _released(emu)
+
+
 def test_hardware_error_stops_the_step_and_torque_is_released(hwcfg, emu):
     cam = SyntheticCamera(emu)
     with pytest.raises(PlantFault, match="servo 3: overload"):

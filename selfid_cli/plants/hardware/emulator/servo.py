@@ -110,6 +110,10 @@ class EmulatedServo:
         self.table[addr:addr + len(data)] = data
         if self.hardware_error:  # a servo in shutdown keeps its torque off until rebooted
             self.table[XM430.reg("torque_enable")[0]] = Torque.OFF
+        if goal is not None and self.torque and abs(self._target() - self.position) > 0.5:
+            # the profile starts with the write, as a real servo's: a read before the emulator's
+            # next cycle says so (it said 'in position' and a step could settle before it began)
+            self._w(XM430.reg("moving_status"), 0x02)
         return StatusError.NONE
 
     # -- physics ----------------------------------------------------------------------------
@@ -125,22 +129,25 @@ class EmulatedServo:
             return 0.0
         return self.stiffness_mA_per_tick * (position - self.contact_at)
 
+    def _target(self) -> float:
+        """Where the servo is heading: its goal, or, past contact, where the current reaches its limit."""
+        target = float(self._r(XM430.reg("goal_position"), signed=True))
+        limit_mA = min(self._r(XM430.reg("current_limit")), self._r(XM430.reg("goal_current"))) * XM430.current_unit_A * 1000
+        if self.contact_at is not None and target > self.contact_at:
+            # the finger squeezes the object: it stalls where the current reaches the limit
+            target = min(target, self.contact_at + limit_mA / self.stiffness_mA_per_tick)
+        return target
+
     def advance(self, dt: float) -> None:
         if self.hardware_error:
             self.table[XM430.reg("torque_enable")[0]] = Torque.OFF
         if not self.torque:
             self._sync_present(0.0, 0.0)
             return
-        goal = self._r(XM430.reg("goal_position"), signed=True)
         prof = self._r(XM430.reg("profile_velocity"))
         rpm = min(self.max_rpm, prof * XM430.speed_unit_rpm) if prof else self.max_rpm
         rate = rpm / 60.0 * XM430.ticks_per_rev  # ticks per second
-        limit_mA = min(self._r(XM430.reg("current_limit")), self._r(XM430.reg("goal_current"))) * XM430.current_unit_A * 1000
-        target = float(goal)
-        if self.contact_at is not None and target > self.contact_at:
-            # the finger squeezes the object: it stalls where the current reaches the limit
-            stall = self.contact_at + limit_mA / self.stiffness_mA_per_tick
-            target = min(target, stall)
+        target = self._target()
         step = max(-rate * dt, min(rate * dt, target - self.position))
         self.position += step
         velocity = step / dt / XM430.ticks_per_rev * 60 / XM430.speed_unit_rpm if dt > 0 else 0.0
