@@ -70,3 +70,18 @@ def test_the_sweep_starts_the_longest_cells_first_and_reports_in_the_grids_order
     assert started == [c.name for c in longest_first(todo, cell_estimates(exp))] != [c.name for c in todo]
     written = json.loads((tmp_path / "out" / "sweep.json").read_text())["results"]
     assert [r["cell"]["name"] for r in res.results] == [r["cell"]["name"] for r in written] == [c.name for c in todo]
+
+
+def test_a_sweep_with_its_progress_bar_ends_cleanly(tmp_path, monkeypatch):
+    import io
+
+    from selfid_cli.cli.console import console
+    _, todo = cells(_experiment(tmp_path))
+
+    def run_cell(cell, exp, parent=None, sweep=""):
+        return {"cell": cell.info(), "session": "", "status": "finished", "skipped": False, "seconds": 0.0}
+    monkeypatch.setattr(sweep, "run_cell", run_cell)
+    text = io.StringIO()
+    res = sweep.run_sweep(str(tmp_path / "e.yaml"), jobs=1, console=console(file=text, force_terminal=True),
+                          progress=True)  # the command line's console, made at first use: rich's Live enters it
+    assert len(res.results) == len(todo) and f"{len(todo)}/{len(todo)}" in text.getvalue()

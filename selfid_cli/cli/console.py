@@ -14,11 +14,22 @@ class _OnFirstUse:
         self._options = options
         self._console: Console | None = None
 
-    def __getattr__(self, name: str) -> Any:  # only for what is not set in __init__
+    def _made(self) -> Console:
         if self._console is None:
             from rich.console import Console
             self._console = Console(**self._options)
-        return getattr(self._console, name)
+        return self._console
+
+    def __getattr__(self, name: str) -> Any:  # only for what is not set in __init__
+        return getattr(self._made(), name)
+
+    # special methods are looked up on the type, never through __getattr__: rich's Live (a
+    # sweep's progress bar) enters its console
+    def __enter__(self) -> Console:
+        return self._made().__enter__()
+
+    def __exit__(self, *exc: Any) -> None:
+        self._made().__exit__(*exc)
 
 
 def console(**options: Any) -> Console:
