@@ -172,6 +172,26 @@ def test_plant_clips_goals_and_steps_and_releases_torque(hwcfg, emu):
     assert _released(emu)
 
 
+def test_a_three_control_hand_steps_each_control_on_its_own_motors(tmp_path, emu):
+    # the control count comes from the motors (test below): execute takes that many controls
+    import hwfakes
+    text = hwfakes.hw_yaml(emu.port).replace("control: 0, min: 0.13", "control: 2, min: 0.13")
+    f = tmp_path / "hw3.yaml"
+    f.write_text(text.replace("start_units: [40.0, 40.0]", "start_units: [40.0, 40.0, 40.0]"))
+    cfg = load_hardware_config(str(f))
+    assert cfg.servos.control_count == 3
+    with HardwarePlant(cfg, source=SyntheticCamera(emu)) as plant:
+        before = {i: emu.servos[i].position for i in (1, 2, 3)}
+        obs = plant.execute(np.array([3.0, 0.0, -3.0]))
+        assert np.allclose(obs.applied, [3.0, 0.0, -3.0])
+        assert np.allclose(plant.status().targets, [43.0, 40.0, 37.0])
+        after = {i: emu.servos[i].position for i in (1, 2, 3)}
+        assert after[1] != before[1] and after[2] != before[2] and after[3] == before[3]  # control 1 is 0
+        with pytest.raises(PlantFault, match=r"shape \[2\] for a hand of 3 controls"):
+            plant.execute(np.array([1.0, 1.0]))
+    assert _released(emu)
+
+
 def test_a_step_is_observed_where_its_motion_ended_however_late_the_emulator_runs(hwcfg, emu):
     """The goal write and the first state read reach the emulator together (it was not scheduled
     between them, as under heavy load): the servos' profile is running from the write on, so the

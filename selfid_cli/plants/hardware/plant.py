@@ -258,7 +258,9 @@ class HardwarePlant(PlantBase):
     def execute(self, u: np.ndarray) -> Observation:
         if self._closed:
             raise PlantFault("the hardware plant is closed")
-        u = np.asarray(u, dtype=float).reshape(2)
+        u = np.asarray(u, dtype=float)
+        if u.shape != self._targets.shape:
+            raise PlantFault(f"a control of shape {list(u.shape)} for a hand of {self._targets.size} controls")
         if not np.all(np.isfinite(u)):
             raise PlantFault(f"refusing a non-finite control {u.tolist()}")
         step = np.clip(u, -self.cfg.servos.max_step_units, self.cfg.servos.max_step_units)
