@@ -137,7 +137,11 @@ def report(traces: list[dict], spacings: list[float]) -> dict:
         for t in ts:
             ends[t["status"]] = ends.get(t["status"], 0) + 1
         st = [s for s in (stall(t) for t in ts) if s is not None]
-        row: dict = {"traces": len(ts), "ends": ends}
+        fin = [t for t in ts if t["status"] == "finished"]
+        row: dict = {"traces": len(ts), "ends": ends, "adapt_mean": float(np.mean([t["adapt"] for t in ts])),
+                     "error_finished": float(np.mean([np.mean([s["eps"] for s in t["steps"]]) for t in fin]))
+                     if fin else None,
+                     "mpc_steps_finished": float(np.mean([len(t["steps"]) for t in fin])) if fin else None}
         for key, sub in (("stall_never_adapted", [s for s in st if s["never_adapted"]]),
                          ("stall_adapted", [s for s in st if not s["never_adapted"]])):
             if sub:
@@ -150,7 +154,6 @@ def report(traces: list[dict], spacings: list[float]) -> dict:
                              float(np.median(dz[(u >= lo) & (u < hi)])) if ((u >= lo) & (u < hi)).any() else None)
                             for lo, hi in zip(BINS[:-1], BINS[1:])]
         if spacings:
-            fin = [t for t in ts if t["status"] == "finished"]
             row["eq7"] = {}
             for sp in spacings + [0.0]:
                 e = [_eq7(s["z1"], *_segment(t, s["i"]), sp) for t in fin for s in t["steps"]]
@@ -190,6 +193,26 @@ def show(out: dict) -> None:
                       f"{v['true'] or float('nan'):.3f}" for sp, v in row["eq7"].items()))
 
 
+def _fmt(x: float | None, n: int = 3) -> str:
+    return "-" if x is None else f"{x:.{n}f}"
+
+
+def markdown(out: dict) -> None:
+    """One table row a group: how its traces ended and what its never-adapted stalls look like."""
+    print("| cells | finished | step budget (never adapted) | grasp weak or lost | mean error, finished (mm) "
+          "| MPC steps a finished trace | adapting actions (mean) | stalls: still to go, along (mm) | |u| (units) "
+          "| |dz| (mm) | advance (um a step) | reversals | largest eps (mm) | target of the first control (mm) |")
+    print("|" + "---|" * 14)
+    for g, row in out.items():
+        e = row["ends"]
+        s = row.get("stall_never_adapted")
+        stall = "| - " * 7 if not s else (f"| {s['along']:.2f} | {s['u']:.2f} | {s['dz']:.3f} | {1000 * s['advance']:.0f} "
+                                           f"| {100 * s['reversals']:.0f} % | {s['eps_max']:.2f} | {s['aim0']:.2f} ")
+        print(f"| {g} | {e.get('finished', 0)}/{row['traces']} | {e.get('step_budget', 0)} "
+              f"({0 if not s else s['n']}) | {e.get('grasp_weak', 0) + e.get('grasp_lost', 0)} "
+              f"| {_fmt(row['error_finished'])} | {_fmt(row['mpc_steps_finished'], 0)} | {row['adapt_mean']:.1f} {stall}|")
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sweeps", nargs="+", help="sweep folders (their cells/ are read)")
@@ -197,6 +220,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--initial", type=int, default=None, help="only cells with this many initial actions")
     ap.add_argument("--spacing", default="", help="recompute Eq. 7 at these spacings, mm (comma-separated)")
     ap.add_argument("--json", default=None, help="write the numbers here as well")
+    ap.add_argument("--markdown", action="store_true", help="print one Markdown table row a group instead")
     args = ap.parse_args(argv)
     spacings = [float(x) for x in args.spacing.split(",") if x]
     traces = []
@@ -212,7 +236,10 @@ def main(argv: list[str]) -> int:
         print("no trace logs found", file=sys.stderr)
         return 2
     out = report(traces, spacings)
-    show(out)
+    if args.markdown:
+        markdown(out)
+    else:
+        show(out)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1, default=str))
     return 0
