@@ -4,6 +4,7 @@ published figures (Figs. 9, 10).
 
     python scripts/readme_tables.py exp1 runs/exp1/report/summary.csv
     python scripts/readme_tables.py exp2 runs/exp2/report/summary.csv
+    python scripts/readme_tables.py exp1 runs/realhand_exp1/report/summary.csv realhand   # the rows' label
 """
 
 from __future__ import annotations
@@ -38,23 +39,23 @@ def _done(r: dict) -> str:
 VARIANTS = (("default", "default"), ("paper", "paper variant"))
 
 
-def exp1(path: str) -> str:
+def exp1(path: str, where: str = "sim") -> str:
     s = {(r["variant"], r["initial"]): r for r in _rows(path) if r["kind"] == "trace"}
     ns = ["10", "15", "20", "25", "30"]
     lines = ["| initial actions | 10 | 15 | 20 | 25 | 30 |", "|---|---|---|---|---|---|",
              "| paper, hardware: mean error (mm) | 0.82 | 0.73 | 0.52 | 0.55 | 0.53 |"]
     for v, lab in VARIANTS:
         lines += [
-            f"| {lab}, sim: mean error, finished traces (true POM) (mm) | "
+            f"| {lab}, {where}: mean error, finished traces (true POM) (mm) | "
             + " | ".join(f"{_f(s[(v, n)]['error_mean_mm'])} ({_f(s[(v, n)]['error_true_mean_mm'])})" for n in ns) + " |",
-            f"| {lab}, sim: mean error over all steps incl. adapting, finished (mm) | "
+            f"| {lab}, {where}: mean error over all steps incl. adapting, finished (mm) | "
             + " | ".join(_f(s[(v, n)]["error_all_steps_mean_mm"]) for n in ns) + " |",
-            f"| {lab}, sim: largest error of any trace, any step (mm) | "
+            f"| {lab}, {where}: largest error of any trace, any step (mm) | "
             + " | ".join(_f(s[(v, n)]["error_max_all_traces_mm"], 2) for n in ns) + " |",
-            f"| {lab}, sim: finished (judged on the true POM) | " + " | ".join(_done(s[(v, n)]) for n in ns) + " |"]
+            f"| {lab}, {where}: finished (judged on the true POM) | " + " | ".join(_done(s[(v, n)]) for n in ns) + " |"]
     lines.append("| paper, hardware: median adapting actions | 15 | 9 | 0 | 0 | 0 |")
     for v, lab in VARIANTS:
-        lines.append(f"| {lab}, sim: adapting actions, median of finished / mean of all | "
+        lines.append(f"| {lab}, {where}: adapting actions, median of finished / mean of all | "
                      + " | ".join(f"{_g(s[(v, n)]['adapt_median_finished'])} / {_f(s[(v, n)]['adapt_mean'], 1)}"
                                   for n in ns) + " |")
     return "\n".join(lines)
@@ -74,6 +75,6 @@ def exp2(path: str) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3 or sys.argv[1] not in ("exp1", "exp2"):
+    if len(sys.argv) not in (3, 4) or sys.argv[1] not in ("exp1", "exp2"):
         sys.exit(__doc__)
-    print(exp1(sys.argv[2]) if sys.argv[1] == "exp1" else exp2(sys.argv[2]))
+    print(exp1(*sys.argv[2:]) if sys.argv[1] == "exp1" else exp2(sys.argv[2]))
