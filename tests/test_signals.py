@@ -86,3 +86,31 @@ def test_modes_let_a_sweep_hear_a_signal_and_stop_on_the_second():
         assert heard == [signal.SIGTERM, signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGHUP]
         assert signals.stopping() == signal.SIGTERM  # heard there: the command is stopping
         signal.raise_signal(signal.SIGINT)  # ... and what comes after is ignored
+
+
+def test_a_forked_child_is_a_plain_process_that_sigterm_ends():
+    # multiprocessing's fork workers (the sweep's `multiprocessing` engine) inherited the sweep's
+    # 'note' mode: a pool's terminate (SIGTERM) was only noted, the worker waited on, and the sweep
+    # joining it hung (seen in CI). The child starts with the default handlers and no guard.
+    import os
+    before = signal.getsignal(signal.SIGTERM)
+    with signals.guard(), signals.mode("note"):
+        assert signal.getsignal(signal.SIGTERM) is not before
+        r, w = os.pipe()
+        idle, _never = os.pipe()  # nothing is written to it: reading it blocks
+        pid = os.fork()
+        if pid == 0:  # the child: report what it has, then wait for the SIGTERM that must end it
+            try:
+                state = (signal.getsignal(signal.SIGTERM) is before, signals.stopping() is None)
+                os.write(w, b"ok" if all(state) else b"no")
+                signal.alarm(30)  # without the reset SIGTERM is only noted: end by SIGALRM, not hang
+                os.read(idle, 1)  # blocks: only a signal ends this process
+            finally:
+                os._exit(3)
+        seen = os.read(r, 2)
+        os.kill(pid, signal.SIGTERM)
+        _, status = os.waitpid(pid, 0)
+        for fd in (r, w, idle, _never):
+            os.close(fd)
+    assert seen == b"ok"
+    assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGTERM

@@ -228,6 +228,39 @@ def exit_on_late_signal() -> None:
         signal.signal(sig, _late)
 
 
+def _forked_child() -> None:
+    """A child made by os.fork (multiprocessing's fork workers, a sweep on its ``multiprocessing``
+    engine) starts as a plain process: the stop signals at what they were before the outermost
+    guard (the default), no guard, no listener, no wakeup pipe. Otherwise it inherits the sweep's
+    'note' mode and a pool's terminate (SIGTERM) is only noted: the worker waits on forever and so
+    does the sweep that joins it. A child that runs cells installs its own guard (``install``)."""
+    previous = dict(_S.previous)
+    if _S.wakeup is not None:
+        try:
+            signal.set_wakeup_fd(_S.previous_wakeup)
+        except (ValueError, OSError):  # pragma: no cover - the forking thread is the child's main
+            pass
+        for fd in _S.wakeup:
+            os.close(fd)
+    _S.__init__()  # type: ignore[misc]
+    for sig in STOP_SIGNALS:
+        current = signal.getsignal(sig)
+        if sig in previous:
+            target = previous[sig]
+        elif current in (_handler, _late):
+            target = signal.SIG_DFL
+        else:
+            continue
+        try:
+            signal.signal(sig, signal.SIG_DFL if target is None else target)
+        except (ValueError, OSError):  # pragma: no cover - the forking thread is the child's main
+            pass
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forked_child)
+
+
 def install() -> None:
     """A guard for the rest of the process (a sweep's worker, which runs cell after cell)."""
     _enter(exiting=True)
