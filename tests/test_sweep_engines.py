@@ -152,9 +152,11 @@ def test_an_engine_that_cannot_run_names_why(tmp_path, monkeypatch, cli):
 def test_a_joblib_backend_without_unordered_results_runs_the_sweep(tmp_path, monkeypatch, cli):
     """multiprocessing (as Ray's joblib backend) cannot hand results back as they finish: the
     sweep takes them at the end (it was 'the sweep lost a worker' before)."""
-    monkeypatch.chdir(tmp_path)
+    # in a process of its own: forked from this one (multiprocessing forks), a worker inherits the
+    # Ray and Dask tests' threads and their locks, and the pool once hung in this test's teardown
     f = _experiment(tmp_path, "multiprocessing")
     f.write_text(f.read_text().replace("initial: [6, 8]", "initial: [6]").replace("repeats: 2", "repeats: 1"))
-    code, text, err = cli("sweep", str(f), "-q")
-    assert code == 0, err
-    assert "finished 1" in text
+    res = subprocess.run([sys.executable, "-m", "selfid_cli", "sweep", str(f), "-q"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "finished 1" in res.stdout
