@@ -21,6 +21,8 @@ class _OnFirstUse:
         return self._console
 
     def __getattr__(self, name: str) -> Any:  # only for what is not set in __init__
+        if name.startswith("__") or name in ("_options", "_console"):  # copy/pickle probing a bare instance
+            raise AttributeError(name)
         return getattr(self._made(), name)
 
     # special methods are looked up on the type, never through __getattr__: rich's Live (a
