@@ -114,9 +114,10 @@ def record(cfg: SimConfig, rec: Recording, name: str = "sim",
             seeds = np.random.SeedSequence([rec.seed, i]).spawn(len(episodes))
             for v, ss in zip(episodes, seeds, strict=True):
                 s = _episode(cfg, obj, np.asarray(v, float), rec.step_units, ss, rec.seed)
-                if s.ends[0] != "ok":
-                    s = Series(s.u[:-END_DROP], s.z0[:-END_DROP], s.z1[:-END_DROP],
-                               t=None if s.t is None else s.t[:-END_DROP], ends=s.ends, name=obj)
+                if s.ends[0] != "ok":  # one step is kept, so a loss within END_DROP steps still counts
+                    keep = max(len(s.u) - END_DROP, min(len(s.u), 1))
+                    s = Series(s.u[:keep], s.z0[:keep], s.z1[:keep],
+                               t=None if s.t is None else s.t[:keep], ends=s.ends, name=obj)
                 parts.append(s)
         return concat(parts, name=name)
     seeds = np.random.SeedSequence(rec.seed).spawn(len(rec.objects))
