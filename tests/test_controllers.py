@@ -166,14 +166,28 @@ def test_trust_region_keeps_the_first_mpc_step_near_the_explored_range():
     assert np.abs(np.array(us[12:])).max() > 1.25 * seen.max()  # and the region widens as steps succeed
 
 
-def test_scale_to_limit_meets_the_step_limit_inside_the_planner():
+def test_scale_to_limit_meets_the_step_limit_inside_the_planner(monkeypatch):
     """With mpc.scale_to_limit the MPC's controls already lie within controller.step_limit (the
     loop's clip never acts on them); without it the loop clips the large ones per actuator."""
+    from selfid_cli.core import controllers
     from selfid_cli.core.controllers import MPCController, limit_control
     from selfid_cli.core.mpc import MPCParams
-    plant = LinearPlant(A=0.05 * np.eye(2), noise=0.02)
-    _, us = _run(plant, _with(_params(), controller={"step_limit": 2.0}, mpc={"scale_to_limit": True}))
-    assert np.abs(np.array(us[12:])).max() <= 2.0 + 1e-12
+    planned: list[np.ndarray] = []  # the planner's controls, before the loop's clip
+    decide = MPCController.decide
+
+    def spy(self, *args):
+        dec = decide(self, *args)
+        planned.append(np.array(dec.control, dtype=float))
+        return dec
+
+    monkeypatch.setattr(controllers.MPCController, "decide", spy)
+    for scale in (False, True):
+        del planned[:]
+        plant = LinearPlant(A=0.05 * np.eye(2), noise=0.02)
+        _, us = _run(plant, _with(_params(), controller={"step_limit": 2.0}, mpc={"scale_to_limit": scale}))
+        assert planned and np.abs(np.array(us[12:])).max() <= 2.0 + 1e-12  # the loop's bound either way
+        largest = np.abs(np.array(planned)).max()
+        assert (largest <= 2.0 + 1e-12) if scale else (largest > 2.0)  # met in the planner only with it
     assert MPCController(MPCParams(scale_to_limit=True), 2, 2.0).limit == 2.0
     assert MPCController(MPCParams(), 2, 2.0).limit is None  # off by default: the loop clips, as before
     u = np.array([4.0, 1.0])
